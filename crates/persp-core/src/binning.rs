@@ -1,0 +1,85 @@
+//! Stage 5, **binning**: lists, per tile, the pieces that may cover it, in submission order.
+//!
+//! The image is cut into tiles of `TILE_W x TILE_H` pixels. A piece is binned into every tile its
+//! bounding box touches, except tiles that one of its edges rejects wholly (the edge's largest
+//! value over the tile's pixel centers is negative: llvmpipe's trivial reject). A tile that all
+//! three edges accept wholly is marked [`FULL`], so the rasterizer skips coverage there.
+//!
+//! Bins keep submission (triangle index) order, which together with the depth test's tie rule
+//! makes the output independent of how tiles are spread over threads.
+
+use crate::setup::CoverageTri;
+
+/// Tile width in pixels: a row of a tile is 256 bytes of depth, four cache lines.
+pub const TILE_W: usize = 64;
+/// Tile height in pixels; the tile's scratch (f64 depth + u32 id) is 24 KiB, within L1/L2.
+pub const TILE_H: usize = 32;
+
+/// Bin entries carry this bit when the piece covers every pixel center of the tile it is binned
+/// in (within its bounding box).
+pub const FULL: u32 = 1 << 31;
+
+/// How an image is cut into tiles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TileGrid {
+    pub width: usize,
+    pub height: usize,
+    pub cols: usize,
+    pub rows: usize,
+}
+
+impl TileGrid {
+    pub fn new(width: usize, height: usize) -> Self {
+        TileGrid { width, height, cols: width.div_ceil(TILE_W), rows: height.div_ceil(TILE_H) }
+    }
+
+    /// Inclusive pixel rows and columns of tile (tile_row, tile_col).
+    pub fn tile_rect(&self, tile_row: usize, tile_col: usize) -> ((i64, i64), (i64, i64)) {
+        let r0 = tile_row * TILE_H;
+        let c0 = tile_col * TILE_W;
+        let r1 = (r0 + TILE_H).min(self.height) - 1;
+        let c1 = (c0 + TILE_W).min(self.width) - 1;
+        ((r0 as i64, r1 as i64), (c0 as i64, c1 as i64))
+    }
+}
+
+/// Per-tile lists of indices into the coverage array, row-major over tiles.
+#[derive(Debug)]
+pub struct TileBins {
+    pub grid: TileGrid,
+    pub bins: Vec<Vec<u32>>,
+}
+
+impl TileBins {
+    pub fn bin(&self, tile_row: usize, tile_col: usize) -> &[u32] {
+        &self.bins[tile_row * self.grid.cols + tile_col]
+    }
+}
+
+/// Bins `coverage` (in order) into the tiles of `grid`.
+pub fn bin_pieces(grid: TileGrid, coverage: &[CoverageTri]) -> TileBins {
+    let mut bins = vec![Vec::new(); grid.rows * grid.cols];
+    for (index, piece) in coverage.iter().enumerate() {
+        let [r0, r1, c0, c1] = piece.bbox.map(|v| v as usize);
+        let (tr0, tr1, tc0, tc1) = (r0 / TILE_H, r1 / TILE_H, c0 / TILE_W, c1 / TILE_W);
+        let single = tr0 == tr1 && tc0 == tc1;
+        for tr in tr0..=tr1 {
+            for tc in tc0..=tc1 {
+                let entry = if single {
+                    index as u32
+                } else {
+                    let (rows, cols) = grid.tile_rect(tr, tc);
+                    let rows = (rows.0.max(r0 as i64), rows.1.min(r1 as i64));
+                    let cols = (cols.0.max(c0 as i64), cols.1.min(c1 as i64));
+                    if piece.edges.iter().any(|e| e.max_over(rows, cols) < 0) {
+                        continue;
+                    }
+                    let full = piece.edges.iter().all(|e| e.min_over(rows, cols) >= 0);
+                    index as u32 | if full { FULL } else { 0 }
+                };
+                bins[tr * grid.cols + tc].push(entry);
+            }
+        }
+    }
+    TileBins { grid, bins }
+}

@@ -1,0 +1,67 @@
+//! Errors of the whole pipeline, grouped by whose fault they are.
+//!
+//! Every check happens once, at the boundary (`input`, `interpolate`'s argument check); the stages
+//! after validation are infallible. Each variant names the argument and the element at fault so
+//! that a user can find it without a debugger. [`Error::kind`] tells bindings which exception to
+//! raise (one match in `persp-py`).
+
+/// What went wrong, with enough context to find the culprit.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// An array has the wrong shape or length.
+    #[error("{arg}: expected {expected}, got {got}")]
+    Shape {
+        arg: &'static str,
+        expected: String,
+        got: String,
+    },
+    /// A value is NaN or infinite where a finite one is needed.
+    #[error("{arg}: {what} {index} is not finite ({value})")]
+    NonFinite {
+        arg: &'static str,
+        what: &'static str,
+        index: usize,
+        value: String,
+    },
+    /// A vertex index points outside the vertex array.
+    #[error("{arg}: {what} {element} refers to vertex {index}, but there are {count} vertices (valid: 0..{count})")]
+    IndexOutOfRange {
+        arg: &'static str,
+        what: &'static str,
+        element: usize,
+        index: i64,
+        count: usize,
+    },
+    /// A size is zero, negative or larger than the documented limits (`limits`).
+    #[error("{arg}: {msg}")]
+    Limit { arg: &'static str, msg: String },
+    /// Any other argument whose value is unusable (an unknown mode name, say).
+    #[error("{arg}: {msg}")]
+    Argument { arg: &'static str, msg: String },
+}
+
+/// Which kind of mistake an [`Error`] is, for mapping to a host language's exception types.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// A value that is wrong (Python `ValueError`).
+    Value,
+    /// An index out of range (Python `IndexError`).
+    Index,
+}
+
+impl Error {
+    /// The kind of mistake, so that bindings can pick an exception type in one place.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            Error::IndexOutOfRange { .. } => ErrorKind::Index,
+            _ => ErrorKind::Value,
+        }
+    }
+
+    pub(crate) fn argument(arg: &'static str, msg: impl Into<String>) -> Self {
+        Error::Argument { arg, msg: msg.into() }
+    }
+}
+
+/// Results of persp's fallible operations.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,187 @@
+//! Stage 8, **interpolate**: per-vertex attributes over the G-buffer.
+//!
+//! | mode | value at a pixel of triangle `t` with corners `i0, i1, i2` |
+//! |------|------|
+//! | `Perspective` | `sum_k b_k a[i_k]` with the perspective-correct `b` (paper eq. 16) |
+//! | `Affine` | `sum_k lambda_k a[i_k]`, `lambda` linear in screen space (OpenGL `noperspective`) |
+//! | `Flat` | `a[i0]`, the triangle's first corner (OpenGL's provoking vertex is the last; persp picks the first, as the issue asks) |
+//!
+//! Affine weights come from the perspective ones: `lambda_k = b_k w_k / sum_j b_j w_j` (and back:
+//! `b_k = (lambda_k / w_k) / sum_j lambda_j / w_j`). On a triangle clipped by the near or far
+//! plane, `affine` means what OpenGL does: linear in screen space over each piece of the clipped
+//! polygon, whose new corners carry the true attribute values at the cut (see
+//! [`AffineSupport`](crate::AffineSupport)). Empty pixels get 0.
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::fragments::FragmentsRef;
+use crate::input::{VertexIndex, validate_indices};
+use crate::setup::ClippedPiece;
+use crate::threads;
+
+/// How attributes vary across a triangle's image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum InterpMode {
+    #[default]
+    Perspective,
+    Affine,
+    Flat,
+}
+
+impl std::str::FromStr for InterpMode {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "perspective" => Ok(InterpMode::Perspective),
+            "affine" => Ok(InterpMode::Affine),
+            "flat" => Ok(InterpMode::Flat),
+            _ => Err(Error::argument(
+                "mode",
+                format!("expected \"perspective\", \"affine\" or \"flat\", got {s:?}"),
+            )),
+        }
+    }
+}
+
+/// Per-vertex attributes: `values.len() == vertices * channels`, row-major.
+#[derive(Debug, Clone, Copy)]
+pub struct Attributes<'a> {
+    pub values: &'a [f32],
+    pub channels: usize,
+}
+
+impl<'a> Attributes<'a> {
+    pub fn new(values: &'a [f32], channels: usize) -> Result<Self> {
+        if channels == 0 || values.len() % channels != 0 {
+            return Err(Error::Shape {
+                arg: "attr",
+                expected: "an (N, C) array with C >= 1".into(),
+                got: format!("{} values in rows of {channels}", values.len()),
+            });
+        }
+        Ok(Attributes { values, channels })
+    }
+
+    pub fn vertices(&self) -> usize {
+        self.values.len() / self.channels
+    }
+
+    fn row(&self, v: u32) -> &'a [f32] {
+        &self.values[v as usize * self.channels..][..self.channels]
+    }
+}
+
+/// Interpolates `attr` over `frags`, whose triangles are `tri` (the same array given to
+/// rasterize). Returns `(H, W, C)` values, row-major.
+///
+/// ```
+/// use persp_core::*;
+/// let pos = [[-1.0, -1.0, 0.0, 1.0], [3.0, -1.0, 0.0, 1.0], [-1.0, 3.0, 0.0, 1.0]];
+/// let tri = [[0u32, 1, 2]];
+/// let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), Resolution::new(2, 2).unwrap(),
+///                       &RasterOptions::default()).unwrap();
+/// // Color each vertex; the bottom-left pixel center is nearest vertex 0.
+/// let attr = Attributes::new(&[1.0, 0.0, 0.0], 1).unwrap();
+/// let out = interpolate(frags.view(), &tri, attr, InterpMode::Perspective, None).unwrap();
+/// assert_eq!(out.len(), 4);
+/// assert!((out[2] - 0.75).abs() < 1e-6); // pixel (row 1, col 0): NDC (-0.5, -0.5)
+/// ```
+pub fn interpolate<I: VertexIndex>(
+    frags: FragmentsRef,
+    tri: &[[I; 3]],
+    attr: Attributes,
+    mode: InterpMode,
+    threads: Option<usize>,
+) -> Result<Vec<f32>> {
+    let tri = validate_indices("tri", "triangle", tri, attr.vertices())?;
+    let triangles = frags.affine.vertex_w.len();
+    if tri.len() != triangles {
+        return Err(Error::Shape {
+            arg: "tri",
+            expected: format!("the {triangles} triangles that were rasterized"),
+            got: format!("{} triangles", tri.len()),
+        });
+    }
+    if let Some(p) = frags.tri_id.iter().position(|&t| t < -1 || t as i64 >= triangles as i64) {
+        return Err(Error::IndexOutOfRange {
+            arg: "frags.tri_id",
+            what: "pixel",
+            element: p,
+            index: frags.tri_id[p] as i64,
+            count: triangles,
+        });
+    }
+    let width = frags.res.width();
+    let c = attr.channels;
+    let mut out = vec![0.0f32; frags.res.pixels() * c];
+    let pool = threads::pool(threads::thread_count(threads)?)?;
+    pool.install(|| {
+        out.par_chunks_mut(width * c).enumerate().for_each(|(row, out_row)| {
+            for (col, value) in out_row.chunks_exact_mut(c).enumerate() {
+                let p = row * width + col;
+                let t = frags.tri_id[p];
+                if t < 0 {
+                    continue;
+                }
+                let corners = tri[t as usize];
+                let weights = match mode {
+                    InterpMode::Flat => {
+                        value.copy_from_slice(attr.row(corners[0]));
+                        continue;
+                    }
+                    InterpMode::Perspective => frags.bary[p],
+                    InterpMode::Affine => affine_weights(frags, t as u32, p, row, col),
+                };
+                for (k, &v) in corners.iter().enumerate() {
+                    for (o, a) in value.iter_mut().zip(attr.row(v)) {
+                        *o += weights[k] * a;
+                    }
+                }
+            }
+        });
+    });
+    Ok(out)
+}
+
+/// Screen-space weights of pixel `p` (module doc).
+fn affine_weights(frags: FragmentsRef, t: u32, p: usize, row: usize, col: usize) -> [f32; 3] {
+    let clipped = frags.affine.clipped.as_slice();
+    let first = clipped.partition_point(|piece| piece.parent < t);
+    let pieces = &clipped[first..first + clipped[first..].partition_point(|piece| piece.parent == t)];
+    if pieces.is_empty() {
+        let b = frags.bary[p];
+        let w = frags.affine.vertex_w[t as usize];
+        let bw = [b[0] * w[0], b[1] * w[1], b[2] * w[2]];
+        let sum = bw[0] + bw[1] + bw[2];
+        return bw.map(|v| v / sum);
+    }
+    let center = [col as f64 + 0.5, row as f64 + 0.5];
+    // The piece that contains the center best (largest smallest weight); on a shared fan edge
+    // both pieces give the same value, the interpolant being continuous there.
+    let (piece, l) = pieces
+        .iter()
+        .map(|piece| (piece, screen_barycentrics(piece, center)))
+        .max_by(|a, b| min3(a.1).total_cmp(&min3(b.1)))
+        .expect("a clipped triangle has at least one piece");
+    let mut lambda = [0.0f64; 3];
+    for (k, lk) in l.iter().enumerate() {
+        for (out, b) in lambda.iter_mut().zip(piece.bary[k]) {
+            *out += lk * b;
+        }
+    }
+    lambda.map(|v| v as f32)
+}
+
+fn min3(v: [f64; 3]) -> f64 {
+    v[0].min(v[1]).min(v[2])
+}
+
+/// Barycentric coordinates of `p` in the piece's screen-space triangle.
+fn screen_barycentrics(piece: &ClippedPiece, p: [f64; 2]) -> [f64; 3] {
+    let [a, b, c] = piece.pixel;
+    let area = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+    let l1 = ((p[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (p[1] - a[1])) / area;
+    let l2 = ((b[0] - a[0]) * (p[1] - a[1]) - (p[0] - a[0]) * (b[1] - a[1])) / area;
+    [1.0 - l1 - l2, l1, l2]
+}

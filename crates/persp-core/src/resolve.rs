@@ -1,0 +1,97 @@
+//! Stage 7, **resolve**: a tile's visibility (winner and depth per pixel) into the G-buffer.
+//!
+//! Once per covered pixel, the winner's weight planes give `q_i = b_i / w` (setup's module doc),
+//! then `w = 1 / sum q` (paper eq. 12) and `b_i = q_i / sum q` (eq. 16), in f64, rounded once to
+//! f32. Runs of pixels with the same winner share the planes' row parts, and the loop over a run
+//! vectorizes. Empty pixels get `tri_id = -1`, zero weights, and `+inf` depth and w.
+
+use crate::binning::TILE_W;
+use crate::raster::{EMPTY, TileScratch};
+use crate::setup::WeightPlanes;
+
+/// One image row of the G-buffer, as slices of the output planes.
+pub struct GBufferRow<'a> {
+    pub tri_id: &'a mut [i32],
+    pub bary: &'a mut [[f32; 3]],
+    pub depth: &'a mut [f32],
+    pub w: &'a mut [f32],
+}
+
+/// Writes tile row `tile_row` (image row `row`, columns `cols.0..=cols.1`) into `out`, whose
+/// slices start at column `cols.0`.
+pub fn resolve_row(
+    row: i64,
+    cols: (i64, i64),
+    tile_row: usize,
+    scratch: &TileScratch,
+    weights: &[WeightPlanes],
+    out: GBufferRow<'_>,
+    simd: bool,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if simd && crate::simd::avx2_available() {
+        // SAFETY: the CPU supports AVX2 (checked at run time just above).
+        unsafe { resolve_row_avx2(row, cols, tile_row, scratch, weights, out) };
+        return;
+    }
+    resolve_row_generic(row, cols, tile_row, scratch, weights, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn resolve_row_avx2(
+    row: i64,
+    cols: (i64, i64),
+    tile_row: usize,
+    scratch: &TileScratch,
+    weights: &[WeightPlanes],
+    out: GBufferRow<'_>,
+) {
+    resolve_row_generic(row, cols, tile_row, scratch, weights, out);
+}
+
+#[inline(always)]
+fn resolve_row_generic(
+    row: i64,
+    cols: (i64, i64),
+    tile_row: usize,
+    scratch: &TileScratch,
+    weights: &[WeightPlanes],
+    out: GBufferRow<'_>,
+) {
+    let n = (cols.1 - cols.0 + 1) as usize;
+    let ids = &scratch.id[tile_row * TILE_W..][..n];
+    let depths = &scratch.depth[tile_row * TILE_W..][..n];
+    let mut start = 0;
+    while start < n {
+        let id = ids[start];
+        let end = start + ids[start..].iter().position(|&v| v != id).unwrap_or(n - start);
+        let run = start..end;
+        if id == EMPTY {
+            out.tri_id[run.clone()].fill(-1);
+            out.bary[run.clone()].fill([0.0; 3]);
+            out.depth[run.clone()].fill(f32::INFINITY);
+            out.w[run].fill(f32::INFINITY);
+        } else {
+            let planes = &weights[id as usize];
+            let r = row as f64;
+            let row_parts = planes.q.map(|p| p.row_part(r));
+            out.tri_id[run.clone()].fill(planes.parent as i32);
+            let first_col = (cols.0 + start as i64) as f64;
+            for (i, ((bary, w), depth)) in out.bary[run.clone()]
+                .iter_mut()
+                .zip(&mut out.w[run.clone()])
+                .zip(&mut out.depth[run.clone()])
+                .enumerate()
+            {
+                let c = first_col + i as f64;
+                let q = [0, 1, 2].map(|k| planes.q[k].at(c, row_parts[k]));
+                let inv = 1.0 / (q[0] + q[1] + q[2]);
+                *bary = q.map(|q| (q * inv) as f32);
+                *w = inv as f32;
+                *depth = depths[start + i] as f32;
+            }
+        }
+        start = end;
+    }
+}

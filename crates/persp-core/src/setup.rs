@@ -1,0 +1,198 @@
+//! Stage 4, **setup**: everything per triangle that the inner loops need, computed once.
+//!
+//! Takes a parent triangle's clip-space corners and what `clip` kept of it. Produces
+//! - one [`WeightPlanes`] per surviving parent: the screen-space planes of `q_i = b_i / w`
+//!   (paper eq. 16, numerator) from the *unsnapped* corners in f64, so that weights stay within
+//!   a few float32 ulps of a float64 ray cast;
+//! - one [`CoverageTri`] per piece (a fan triangle of the clipped polygon, or the triangle itself):
+//!   snapped corners turned into three integer [`Edge`]s with the fill rule folded in, a pixel
+//!   bounding box, and the depth plane `z/w`.
+//!
+//! ## The planes (2D homogeneous form)
+//! With corners `v_i = (x_i, y_i, w_i)` as the columns of `M`, a point of the triangle projecting
+//! to NDC `(X, Y)` has homogeneous weights `mu = M^-1 (X, Y, 1)`: linear in screen space, and
+//! `mu_i = b_i / w` where `b` are the perspective-correct barycentrics. Summing, `sum mu_i = 1/w`
+//! (eq. 12), and `b_i = mu_i / sum mu_j` (eq. 16). The rows of `M^-1` are `(v1 x v2, v2 x v0,
+//! v0 x v1) / det M`, which needs no division by `w_i`, so it holds for triangles whose corners are
+//! behind the camera as well (only the clipped part is ever covered). `z/w = sum z_i mu_i` is a
+//! plane too, used for the depth test. The viewport map is folded in, so the planes are evaluated
+//! at integer pixel indices `(col, row)`.
+//!
+//! ## Winding and culling
+//! `det M > 0` exactly when the triangle is counter-clockwise in NDC (for corners in front of the
+//! camera `det M = w0 w1 w2 * 2 area_ndc`), i.e. front-facing. `det M == 0` means the triangle's
+//! plane passes through the eye: it is edge-on and covers nothing. For coverage each piece is
+//! re-ordered so that its interior has `E >= 0` (one case for the rest of the pipeline); pieces
+//! whose snapped area is zero cover nothing and are dropped.
+
+use crate::clip::{ClipVertex, Clipped};
+use crate::edge::Edge;
+use crate::fixed::{first_center_at_or_after, last_center_at_or_before, snap};
+use crate::input::{CullMode, Resolution};
+use crate::viewport::Viewport;
+
+/// A function `a col + b row + k` of pixel indices.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Plane {
+    pub a: f64,
+    pub b: f64,
+    pub k: f64,
+}
+
+impl Plane {
+    /// The part that depends on the row only. Every caller evaluates `at(col, row_part(row))`,
+    /// in this order, so a value never depends on the tile or thread it was computed in.
+    #[inline(always)]
+    pub fn row_part(&self, row: f64) -> f64 {
+        self.b * row + self.k
+    }
+
+    #[inline(always)]
+    pub fn at(&self, col: f64, row_part: f64) -> f64 {
+        self.a * col + row_part
+    }
+
+    fn scaled_sum(planes: &[Plane; 3], s: [f64; 3]) -> Plane {
+        let mut p = Plane::default();
+        for (q, s) in planes.iter().zip(s) {
+            p.a += s * q.a;
+            p.b += s * q.b;
+            p.k += s * q.k;
+        }
+        p
+    }
+}
+
+/// The planes of `q_i = b_i / w` of one parent triangle (module doc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WeightPlanes {
+    pub q: [Plane; 3],
+    pub parent: u32,
+}
+
+/// One piece to cover: integer edges, bounding box and depth plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoverageTri {
+    pub edges: [Edge; 3],
+    /// Inclusive pixel bounds, clamped to the image: `[row_min, row_max, col_min, col_max]`.
+    pub bbox: [i32; 4],
+    /// `z/w` at pixel indices.
+    pub depth: Plane,
+    /// Index of this piece's parent in the [`WeightPlanes`] table.
+    pub weights: u32,
+}
+
+/// A fan piece of a clipped triangle in continuous pixel coordinates, with the parent barycentrics
+/// of its corners: what affine interpolation needs on clipped triangles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClippedPiece {
+    pub parent: u32,
+    pub pixel: [[f64; 2]; 3],
+    pub bary: [[f64; 3]; 3],
+}
+
+/// What setup produced for a run of parent triangles, in their order.
+#[derive(Debug, Default)]
+pub struct SetupBatch {
+    pub coverage: Vec<CoverageTri>,
+    pub weights: Vec<WeightPlanes>,
+    pub clipped: Vec<ClippedPiece>,
+}
+
+/// The per-call constants of setup.
+#[derive(Debug, Clone, Copy)]
+pub struct SetupContext {
+    pub viewport: Viewport,
+    pub res: Resolution,
+    pub cull: CullMode,
+}
+
+impl SetupContext {
+    /// Sets up parent triangle `parent` (its corners, and what clipping kept), appending to `out`.
+    pub fn setup(&self, parent: u32, corners: &[[f32; 4]; 3], clipped: &Clipped, out: &mut SetupBatch) {
+        let Some(q) = self.weight_planes(corners) else { return };
+        let z = corners.map(|c| c[2] as f64);
+        let depth = Plane::scaled_sum(&q, z);
+        let weights = out.weights.len() as u32;
+        let before = out.coverage.len();
+        match clipped {
+            Clipped::Outside => return,
+            Clipped::Inside => {
+                let px = corners.map(|c| self.viewport.to_pixel(c[0] as f64, c[1] as f64, c[3] as f64));
+                self.push_piece(px, depth, weights, out);
+            }
+            Clipped::Polygon(poly) => {
+                let verts = poly.vertices();
+                let px = |v: &ClipVertex| self.viewport.to_pixel(v.pos[0], v.pos[1], v.pos[3]);
+                for i in 1..verts.len() - 1 {
+                    let fan = [&verts[0], &verts[i], &verts[i + 1]];
+                    let pixel = fan.map(px);
+                    if self.push_piece(pixel, depth, weights, out) {
+                        out.clipped.push(ClippedPiece { parent, pixel, bary: fan.map(|v| v.bary) });
+                    }
+                }
+            }
+        }
+        if out.coverage.len() > before {
+            out.weights.push(WeightPlanes { q, parent });
+        }
+    }
+
+    /// The planes of `q_i` (module doc), or `None` if the triangle is culled or edge-on.
+    fn weight_planes(&self, corners: &[[f32; 4]; 3]) -> Option<[Plane; 3]> {
+        let v = corners.map(|c| [c[0] as f64, c[1] as f64, c[3] as f64]);
+        let rows = [cross(v[1], v[2]), cross(v[2], v[0]), cross(v[0], v[1])];
+        let det = dot(v[0], rows[0]);
+        let culled = match self.cull {
+            CullMode::None => false,
+            CullMode::Back => det < 0.0,
+            CullMode::Front => det > 0.0,
+        };
+        if culled || det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let t = self.viewport.pixel_index_to_ndc();
+        Some(rows.map(|r| Plane {
+            a: r[0] * t[0][0] / det,
+            b: r[1] * t[1][1] / det,
+            k: (r[0] * t[0][2] + r[1] * t[1][2] + r[2]) / det,
+        }))
+    }
+
+    /// Snaps one piece and appends its coverage; returns whether it can cover any pixel.
+    fn push_piece(&self, pixel: [[f64; 2]; 3], depth: Plane, weights: u32, out: &mut SetupBatch) -> bool {
+        let mut s = pixel.map(|p| [snap(p[0]), snap(p[1])]);
+        let area2 = (s[1][0] - s[0][0]) * (s[2][1] - s[0][1]) - (s[2][0] - s[0][0]) * (s[1][1] - s[0][1]);
+        if area2 == 0 {
+            return false;
+        }
+        if area2 > 0 {
+            s.swap(1, 2);
+        }
+        let (w, h) = (self.res.width() as i64, self.res.height() as i64);
+        let min = |k: usize| s.iter().map(|p| p[k]).min().unwrap();
+        let max = |k: usize| s.iter().map(|p| p[k]).max().unwrap();
+        let c0 = first_center_at_or_after(min(0)).max(0);
+        let c1 = last_center_at_or_before(max(0)).min(w - 1);
+        let r0 = first_center_at_or_after(min(1)).max(0);
+        let r1 = last_center_at_or_before(max(1)).min(h - 1);
+        if c0 > c1 || r0 > r1 {
+            return false;
+        }
+        out.coverage.push(CoverageTri {
+            edges: [Edge::new(s[0], s[1]), Edge::new(s[1], s[2]), Edge::new(s[2], s[0])],
+            bbox: [r0 as i32, r1 as i32, c0 as i32, c1 as i32],
+            depth,
+            weights,
+        });
+        true
+    }
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}

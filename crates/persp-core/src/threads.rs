@@ -1,0 +1,50 @@
+//! Worker threads: all cores by default, `PERSP_NUM_THREADS` or an explicit count otherwise.
+//! Pools are built once per count and kept, so a call does not pay for spawning threads.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use crate::error::{Error, Result};
+
+/// The largest thread count accepted.
+pub const MAX_THREADS: usize = 1024;
+
+/// The thread count to use: `explicit` if given, else `PERSP_NUM_THREADS`, else all cores.
+pub fn thread_count(explicit: Option<usize>) -> Result<usize> {
+    let check = |n: usize, arg: &'static str| {
+        if n == 0 || n > MAX_THREADS {
+            Err(Error::argument(arg, format!("thread count must be between 1 and {MAX_THREADS}, got {n}")))
+        } else {
+            Ok(n)
+        }
+    };
+    if let Some(n) = explicit {
+        return check(n, "threads");
+    }
+    match std::env::var("PERSP_NUM_THREADS") {
+        Ok(v) => {
+            let n = v.trim().parse::<usize>().map_err(|_| {
+                Error::argument("PERSP_NUM_THREADS", format!("expected a whole number of threads, got {v:?}"))
+            })?;
+            check(n, "PERSP_NUM_THREADS")
+        }
+        Err(_) => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+    }
+}
+
+/// A shared pool of exactly `n` threads.
+pub fn pool(n: usize) -> Result<Arc<rayon::ThreadPool>> {
+    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
+    let mut pools = POOLS.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(pool) = pools.get(&n) {
+        return Ok(pool.clone());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .thread_name(|i| format!("persp-{i}"))
+        .build()
+        .map_err(|e| Error::argument("threads", format!("could not start {n} threads: {e}")))?;
+    let pool = Arc::new(pool);
+    pools.insert(n, pool.clone());
+    Ok(pool)
+}

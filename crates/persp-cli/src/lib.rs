@@ -1,1 +1,48 @@
+//! The `persp` command line. One subcommand per module; [`run`] parses and dispatches, so the
+//! cargo binary and the Python console script are the same program.
 
+mod demo;
+mod demo_scene;
+mod label;
+mod output;
+
+use clap::{Parser, Subcommand};
+
+/// persp: an exact, fast software rasterizer with perspective-correct interpolation.
+#[derive(Parser)]
+#[command(name = "persp", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    Demo(demo::Args),
+}
+
+/// Runs the command line with `args` (program name first) and returns the process exit code.
+/// Errors are printed as one line on stderr; nothing here panics on bad input.
+pub fn run<I, T>(args: I) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    let result = match cli.command {
+        Command::Demo(args) => demo::run(args),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("persp: error: {e:#}");
+            1
+        }
+    }
+}

@@ -48,3 +48,13 @@ pub fn pool(n: usize) -> Result<Arc<rayon::ThreadPool>> {
     pools.insert(n, pool.clone());
     Ok(pool)
 }
+
+/// Fills `bytes` with `value` on `threads` threads, in contiguous chunks: a streaming write that
+/// measures the memory-write floor the G-buffer is compared against.
+pub fn parallel_fill(bytes: &mut [u8], value: u8, threads: usize) -> Result<()> {
+    use rayon::prelude::*;
+    let pool = pool(thread_count(Some(threads))?)?;
+    let chunk = bytes.len().div_ceil(threads).max(1);
+    pool.install(|| bytes.par_chunks_mut(chunk).for_each(|c| c.fill(value)));
+    Ok(())
+}

@@ -1,1 +1,19 @@
+//! Python bindings of persp, built by maturin as `persp._persp`. The typed, documented API is the
+//! `persp` package in `python/persp`; this module mirrors the core crate module by module.
 
+mod convert;
+mod errors;
+mod raster;
+mod tools;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<raster::Fragments>()?;
+    m.add_function(wrap_pyfunction!(raster::rasterize, m)?)?;
+    m.add_function(wrap_pyfunction!(raster::interpolate, m)?)?;
+    tools::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,175 @@
+//! `rasterize` and `interpolate`, mirroring `persp_core::pipeline` and `persp_core::interpolate`.
+
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2};
+use persp_core::{
+    AffineSupport, Attributes, ClipMesh, CullMode, FragmentsRef, GBufferMut, InterpMode, RasterOptions, Resolution,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+use crate::convert::rows;
+use crate::errors::to_py;
+
+/// The per-pixel output of `rasterize`: numpy arrays `tri_id`, `bary`, `depth`, `w`.
+#[pyclass(module = "persp._persp")]
+pub struct Fragments {
+    res: Resolution,
+    #[pyo3(get)]
+    tri_id: Py<PyArray2<i32>>,
+    #[pyo3(get)]
+    bary: Py<PyArray3<f32>>,
+    #[pyo3(get)]
+    depth: Py<PyArray2<f32>>,
+    #[pyo3(get)]
+    w: Py<PyArray2<f32>>,
+    affine: AffineSupport,
+}
+
+#[pymethods]
+impl Fragments {
+    /// `(height, width)`.
+    #[getter]
+    fn resolution(&self) -> (usize, usize) {
+        (self.res.height(), self.res.width())
+    }
+
+    /// The number of triangles that were rasterized (the length `tri` must have in `interpolate`).
+    #[getter]
+    fn triangle_count(&self) -> usize {
+        self.affine.vertex_w.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Fragments(resolution=({}, {}), triangles={})",
+            self.res.height(),
+            self.res.width(),
+            self.affine.vertex_w.len()
+        )
+    }
+}
+
+/// Either index dtype the Python layer hands over.
+#[derive(FromPyObject)]
+pub enum Indices<'py> {
+    I32(PyReadonlyArray2<'py, i32>),
+    I64(PyReadonlyArray2<'py, i64>),
+}
+
+fn resolution(height: i64, width: i64) -> PyResult<Resolution> {
+    Resolution::new(height, width).map_err(to_py)
+}
+
+#[pyfunction]
+#[pyo3(signature = (pos, tri, height, width, cull, threads, simd, out))]
+#[allow(clippy::too_many_arguments)]
+pub fn rasterize<'py>(
+    py: Python<'py>,
+    pos: PyReadonlyArray2<'py, f32>,
+    tri: Indices<'py>,
+    height: i64,
+    width: i64,
+    cull: &str,
+    threads: Option<usize>,
+    simd: bool,
+    out: Option<Bound<'py, Fragments>>,
+) -> PyResult<Py<Fragments>> {
+    let res = resolution(height, width)?;
+    let opts = RasterOptions { cull: cull.parse::<CullMode>().map_err(to_py)?, threads, simd };
+    let pos = rows::<f32, 4>(&pos, "pos")?;
+    let mesh = match &tri {
+        Indices::I32(t) => ClipMesh::new(pos, rows::<i32, 3>(t, "tri")?),
+        Indices::I64(t) => ClipMesh::new(pos, rows::<i64, 3>(t, "tri")?),
+    }
+    .map_err(to_py)?;
+    match out {
+        Some(out) => {
+            {
+                let mut target = out.borrow_mut();
+                if target.res != res {
+                    return Err(PyValueError::new_err(format!(
+                        "out: expected Fragments of resolution ({}, {}), got ({}, {})",
+                        res.height(),
+                        res.width(),
+                        target.res.height(),
+                        target.res.width()
+                    )));
+                }
+                let mut tri_id = target.tri_id.bind(py).readwrite();
+                let mut bary = target.bary.bind(py).readwrite();
+                let mut depth = target.depth.bind(py).readwrite();
+                let mut w = target.w.bind(py).readwrite();
+                let contiguous = |_| PyValueError::new_err("out: its arrays must stay C-contiguous");
+                let gbuf = GBufferMut {
+                    tri_id: tri_id.as_slice_mut().map_err(contiguous)?,
+                    bary: bytemuck::cast_slice_mut(bary.as_slice_mut().map_err(contiguous)?),
+                    depth: depth.as_slice_mut().map_err(contiguous)?,
+                    w: w.as_slice_mut().map_err(contiguous)?,
+                };
+                let affine = py.detach(|| persp_core::rasterize_into(&mesh, res, &opts, gbuf)).map_err(to_py)?;
+                drop((tri_id, bary, depth, w));
+                target.affine = affine;
+            }
+            Ok(out.unbind())
+        }
+        None => {
+            let frags = py.detach(|| persp_core::rasterize(&mesh, res, &opts)).map_err(to_py)?;
+            let (h, w) = (res.height(), res.width());
+            let shape_err = |e: numpy::ndarray::ShapeError| PyValueError::new_err(e.to_string());
+            let fragments = Fragments {
+                res,
+                tri_id: Array2::from_shape_vec((h, w), frags.tri_id).map_err(shape_err)?.into_pyarray(py).unbind(),
+                bary: Array3::from_shape_vec((h, w, 3), frags.bary.into_flattened())
+                    .map_err(shape_err)?
+                    .into_pyarray(py)
+                    .unbind(),
+                depth: Array2::from_shape_vec((h, w), frags.depth).map_err(shape_err)?.into_pyarray(py).unbind(),
+                w: Array2::from_shape_vec((h, w), frags.w).map_err(shape_err)?.into_pyarray(py).unbind(),
+                affine: frags.affine,
+            };
+            Py::new(py, fragments)
+        }
+    }
+}
+
+#[pyfunction]
+#[pyo3(signature = (attr, frags, tri, mode, threads))]
+pub fn interpolate<'py>(
+    py: Python<'py>,
+    attr: PyReadonlyArray2<'py, f32>,
+    frags: PyRef<'py, Fragments>,
+    tri: Indices<'py>,
+    mode: &str,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let mode = mode.parse::<InterpMode>().map_err(to_py)?;
+    let channels = attr.shape()[1];
+    let values = attr.as_slice().map_err(|_| PyValueError::new_err("attr: expected a C-contiguous array"))?;
+    let attr = Attributes::new(values, channels).map_err(to_py)?;
+    let tri_id = frags.tri_id.bind(py).readonly();
+    let bary = frags.bary.bind(py).readonly();
+    let view = FragmentsRef {
+        res: frags.res,
+        tri_id: tri_id.as_slice().map_err(|_| PyValueError::new_err("frags.tri_id must stay C-contiguous"))?,
+        bary: bytemuck::cast_slice(bary.as_slice().map_err(|_| PyValueError::new_err("frags.bary must stay C-contiguous"))?),
+        affine: &frags.affine,
+    };
+    let values = match &tri {
+        Indices::I32(t) => {
+            let t = rows::<i32, 3>(t, "tri")?;
+            py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))
+        }
+        Indices::I64(t) => {
+            let t = rows::<i64, 3>(t, "tri")?;
+            py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))
+        }
+    }
+    .map_err(to_py)?;
+    let (h, w) = (frags.res.height(), frags.res.width());
+    Ok(Array3::from_shape_vec((h, w, channels), values)
+        .map_err(|e| PyValueError::new_err(e.to_string()))?
+        .into_pyarray(py))
+}
+
+use numpy::PyUntypedArrayMethods;

@@ -1,0 +1,26 @@
+//! The command line (`persp` console script) and the benchmark's memory-write floor.
+
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// Runs the `persp` command line with `argv` (program name first); returns the exit code.
+#[pyfunction]
+fn cli_main(py: Python<'_>, argv: Vec<String>) -> i32 {
+    py.detach(|| persp_cli::run(argv))
+}
+
+/// Writes `value` to every byte of `buf` with `threads` threads, GIL released: the benchmark's
+/// streaming-write floor for a G-buffer of the same size.
+#[pyfunction]
+fn stream_fill(py: Python<'_>, buf: Bound<'_, PyArray1<u8>>, value: u8, threads: usize) -> PyResult<()> {
+    let mut buf = buf.readwrite();
+    let bytes = buf.as_slice_mut().map_err(|_| PyValueError::new_err("buf: expected a C-contiguous array"))?;
+    py.detach(|| persp_core::threads::parallel_fill(bytes, value, threads)).map_err(crate::errors::to_py)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(cli_main, m)?)?;
+    m.add_function(wrap_pyfunction!(stream_fill, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,88 @@
+"""Array-likes to the exact arrays the native module takes, with errors that name the argument.
+
+dtype problems raise TypeError (complex numbers, strings, objects, fractional indices); shape
+problems raise ValueError. Arrays that already have the right dtype and layout are not copied.
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import Any
+
+import numpy as np
+
+
+def _asarray(value: Any, name: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value)
+    except Exception as e:  # ragged lists and the like
+        raise ValueError(f"{name}: cannot be read as an array ({e})") from None
+    if arr.dtype.kind not in "biuf":
+        raise TypeError(f"{name}: expected real numbers, got an array of dtype {arr.dtype}")
+    return arr
+
+
+def float_rows(value: Any, name: str, columns: int | None) -> np.ndarray:
+    """A C-contiguous float32 (N, columns) array; columns=None accepts any (N, C) or (N,)."""
+    arr = _asarray(value, name)
+    if columns is None:
+        if arr.ndim == 1:
+            arr = arr[:, None]
+        if arr.ndim != 2:
+            raise ValueError(f"{name}: expected an (N, C) or (N,) array, got shape {arr.shape}")
+    elif arr.ndim != 2 or arr.shape[1] != columns:
+        raise ValueError(f"{name}: expected an (N, {columns}) array, got shape {arr.shape}")
+    return np.ascontiguousarray(arr, dtype=np.float32)
+
+
+def index_rows(value: Any, name: str, columns: int) -> np.ndarray:
+    """A C-contiguous int32 or int64 (M, columns) array of indices."""
+    arr = _asarray(value, name)
+    if arr.ndim == 1 and arr.size == 0:
+        arr = arr.reshape(0, columns)
+    if arr.ndim != 2 or arr.shape[1] != columns:
+        raise ValueError(f"{name}: expected an (M, {columns}) array, got shape {arr.shape}")
+    if arr.dtype.kind == "b":
+        raise TypeError(f"{name}: expected integer indices, got booleans")
+    if arr.dtype.kind == "f":
+        if not np.all(np.isfinite(arr)) or np.any(arr != np.round(arr)):
+            raise TypeError(f"{name}: expected integer indices, got fractional values (dtype {arr.dtype})")
+        arr = arr.astype(np.int64)
+    if arr.dtype == np.int32:
+        return np.ascontiguousarray(arr)
+    if arr.dtype.kind == "u" and arr.dtype.itemsize >= 8 and arr.size and arr.max() > np.iinfo(np.int64).max:
+        raise IndexError(f"{name}: index {int(arr.max())} is out of range")
+    return np.ascontiguousarray(arr, dtype=np.int64)
+
+
+def resolution(value: Any) -> tuple[int, int]:
+    """(height, width) as Python ints; the native side checks the limits."""
+    try:
+        height, width = value
+    except (TypeError, ValueError):
+        raise TypeError(f"resolution: expected (height, width), got {value!r}") from None
+    out = []
+    for part, v in (("height", height), ("width", width)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral):
+            raise TypeError(f"resolution: {part} must be an integer, got {v!r}")
+        v = int(v)
+        if not -(2**62) < v < 2**62:
+            raise ValueError(f"resolution: {part} {v} is out of range")
+        out.append(v)
+    return out[0], out[1]
+
+
+def threads(value: Any) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"threads: expected a positive integer or None, got {value!r}")
+    if value < 1:
+        raise ValueError(f"threads: expected a positive integer, got {value}")
+    return int(value)
+
+
+def choice(value: Any, name: str, options: tuple[str, ...]) -> str:
+    if not isinstance(value, str):
+        raise TypeError(f"{name}: expected one of {', '.join(map(repr, options))}, got {value!r}")
+    return value

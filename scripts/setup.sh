@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Sets up a fresh machine for persp: a virtual environment in .venv (ignored by git) with the
+# package built from this checkout (Rust via maturin) and, with --test, the test dependencies.
+# Needs: python3 (>= 3.9) with venv, and cargo (Rust stable). Idempotent.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+extras=""
+[ "${1:-}" = "--test" ] && extras="[test]"
+
+if ! command -v cargo >/dev/null; then
+  echo "setup: cargo not found; install Rust (https://rustup.rs) first" >&2
+  exit 1
+fi
+if [ ! -x .venv/bin/python ]; then
+  python3 -m venv .venv
+fi
+.venv/bin/python -m pip install --quiet --upgrade pip
+.venv/bin/python -m pip install --quiet "maturin>=1.9.4,<2.0" numpy
+# --no-build-isolation: use the maturin just installed instead of fetching it again per build
+# (its build hook runs `maturin` from PATH, hence the venv first on it).
+export PATH="$PWD/.venv/bin:$PATH"
+.venv/bin/python -m pip install --quiet --no-build-isolation ".${extras}"

@@ -83,6 +83,18 @@ pub fn facing(corners: &[[f32; 4]; 3]) -> f64 {
     v[0][0] * cross[0] + v[0][1] * cross[1] + v[0][2] * cross[2]
 }
 
+/// The NDC bounding box of a triangle whose corners are all in front of the camera (a
+/// conservative pre-filter for the reference; `None` when some corner has w <= 0).
+fn ndc_bounds(corners: &[[f32; 4]; 3]) -> Option<[f64; 4]> {
+    if corners.iter().any(|c| c[3] <= 0.0) {
+        return None;
+    }
+    let ndc = corners.map(|c| [c[0] as f64 / c[3] as f64, c[1] as f64 / c[3] as f64]);
+    let lo = |k: usize| ndc.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+    let hi = |k: usize| ndc.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
+    Some([lo(0), hi(0), lo(1), hi(1)])
+}
+
 /// All hits at NDC (x, y), nearest first (ties: lower index first).
 pub fn hits_at(pos: &[[f32; 4]], tri: &[[u32; 3]], cull: CullMode, x: f64, y: f64) -> Vec<Hit> {
     let mut hits: Vec<Hit> = tri
@@ -90,6 +102,12 @@ pub fn hits_at(pos: &[[f32; 4]], tri: &[[u32; 3]], cull: CullMode, x: f64, y: f6
         .enumerate()
         .filter_map(|(t, idx)| {
             let corners = idx.map(|i| pos[i as usize]);
+            let margin = 1e-6;
+            if let Some([x0, x1, y0, y1]) = ndc_bounds(&corners) {
+                if x < x0 - margin || x > x1 + margin || y < y0 - margin || y > y1 + margin {
+                    return None;
+                }
+            }
             let f = facing(&corners);
             let culled = match cull {
                 CullMode::None => false,
@@ -117,8 +135,9 @@ pub struct Report {
     pub edge_mismatch: usize,
 }
 
-/// Offsets (in pixels) probed around a center to decide that it is away from every edge.
-const PROBE: f64 = 2e-3;
+/// Offsets (in pixels) probed around a center to decide that it is away from every edge: snapping
+/// corners to 1/256 pixel moves an edge by up to ~1/256 pixel, so "away" means beyond 1/100.
+const PROBE: f64 = 1e-2;
 
 /// Compares `frags` with the reference at every pixel of `pixels` (row, col).
 pub fn compare(
@@ -151,6 +170,7 @@ pub fn compare(
         rep.interior += 1;
         if got != want {
             rep.id_mismatch += 1;
+            eprintln!("interior mismatch at pixel ({row}, {col}): persp {got}, reference {want}; hits {hits:?}");
             continue;
         }
         if let Some(h) = hits.first() {

@@ -3,7 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::input::Resolution;
-use crate::setup::ClippedPiece;
+use crate::setup::{ClippedPiece, WeightPlanes};
 
 /// The G-buffer, row-major `(height, width)` planes; row 0 is the top of the image.
 ///
@@ -20,21 +20,45 @@ pub struct Fragments {
     pub bary: Vec<[f32; 3]>,
     pub depth: Vec<f32>,
     pub w: Vec<f32>,
-    /// What affine interpolation needs besides the planes (it receives no positions).
-    pub affine: AffineSupport,
+    /// What the operations after rasterization need per triangle (they receive no positions).
+    pub triangles: TriangleData,
 }
 
-/// Per-triangle data for affine (screen-space linear) interpolation.
+/// Per-triangle data for the operations that consume a G-buffer.
 ///
-/// For a triangle that was not clipped, the screen-space weights follow from the perspective ones
-/// and the corners' `w`: `lambda_i = b_i w_i / sum_j b_j w_j`. A near- or far-clipped triangle is
-/// interpolated as OpenGL does: linearly in screen space over each piece of its clipped polygon,
-/// with the true (perspective-correct) values at the polygon's new corners; `clipped` keeps those
-/// pieces, sorted by parent.
+/// - Affine (screen-space linear) interpolation: for a triangle that was not clipped, the
+///   screen-space weights follow from the perspective ones and the corners' `w`:
+///   `lambda_i = b_i w_i / sum_j b_j w_j`. A near- or far-clipped triangle is interpolated as
+///   OpenGL does: linearly in screen space over each piece of its clipped polygon, with the true
+///   (perspective-correct) values at the polygon's new corners; `clipped` keeps those pieces.
+/// - Screen-space derivatives: the planes of `q_i = b_i / w` of every triangle that covers a pixel
+///   (`planes`), whose constant slopes give `d b_i / dx = w (dq_i/dx - b_i sum_j dq_j/dx)`.
+///
+/// `planes` and `clipped` are sorted by parent triangle.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct AffineSupport {
+pub struct TriangleData {
     pub vertex_w: Vec<[f32; 3]>,
+    pub planes: Vec<WeightPlanes>,
     pub clipped: Vec<ClippedPiece>,
+}
+
+impl TriangleData {
+    /// The number of triangles that were rasterized.
+    pub fn count(&self) -> usize {
+        self.vertex_w.len()
+    }
+
+    /// The weight planes of triangle `t`, if it survived clipping and culling.
+    pub fn planes_of(&self, t: u32) -> Option<&WeightPlanes> {
+        self.planes.binary_search_by_key(&t, |p| p.parent).ok().map(|i| &self.planes[i])
+    }
+
+    /// The pieces of triangle `t` if it was clipped (empty otherwise).
+    pub fn pieces_of(&self, t: u32) -> &[ClippedPiece] {
+        let first = self.clipped.partition_point(|piece| piece.parent < t);
+        let rest = &self.clipped[first..];
+        &rest[..rest.partition_point(|piece| piece.parent == t)]
+    }
 }
 
 /// Mutable G-buffer planes to render into (for reusing buffers across frames).
@@ -74,20 +98,21 @@ pub struct FragmentsRef<'a> {
     pub res: Resolution,
     pub tri_id: &'a [i32],
     pub bary: &'a [[f32; 3]],
-    pub affine: &'a AffineSupport,
+    pub triangles: &'a TriangleData,
 }
 
 impl Fragments {
-    /// An empty G-buffer of this size.
-    pub fn new(res: Resolution) -> Self {
+    /// Planes of this size to rasterize into, zero-filled: the allocator hands out zeroed pages
+    /// lazily, so there is no extra pass over memory (rasterization writes every pixel).
+    pub fn zeroed(res: Resolution) -> Self {
         let n = res.pixels();
         Fragments {
             res,
-            tri_id: vec![-1; n],
+            tri_id: vec![0; n],
             bary: vec![[0.0; 3]; n],
-            depth: vec![f32::INFINITY; n],
-            w: vec![f32::INFINITY; n],
-            affine: AffineSupport::default(),
+            depth: vec![0.0; n],
+            w: vec![0.0; n],
+            triangles: TriangleData::default(),
         }
     }
 
@@ -96,6 +121,6 @@ impl Fragments {
     }
 
     pub fn view(&self) -> FragmentsRef<'_> {
-        FragmentsRef { res: self.res, tri_id: &self.tri_id, bary: &self.bary, affine: &self.affine }
+        FragmentsRef { res: self.res, tri_id: &self.tri_id, bary: &self.bary, triangles: &self.triangles }
     }
 }

@@ -10,7 +10,7 @@
 //! `b_k = (lambda_k / w_k) / sum_j lambda_j / w_j`). On a triangle clipped by the near or far
 //! plane, `affine` means what OpenGL does: linear in screen space over each piece of the clipped
 //! polygon, whose new corners carry the true attribute values at the cut (see
-//! [`AffineSupport`](crate::AffineSupport)). Empty pixels get 0.
+//! [`TriangleData`](crate::TriangleData)). Empty pixels get 0.
 
 use rayon::prelude::*;
 
@@ -95,7 +95,7 @@ pub fn interpolate<I: VertexIndex>(
     threads: Option<usize>,
 ) -> Result<Vec<f32>> {
     let tri = validate_indices("tri", "triangle", tri, attr.vertices())?;
-    let triangles = frags.affine.vertex_w.len();
+    let triangles = frags.triangles.count();
     if tri.len() != triangles {
         return Err(Error::Shape {
             arg: "tri",
@@ -146,12 +146,10 @@ pub fn interpolate<I: VertexIndex>(
 
 /// Screen-space weights of pixel `p` (module doc).
 fn affine_weights(frags: FragmentsRef, t: u32, p: usize, row: usize, col: usize) -> [f32; 3] {
-    let clipped = frags.affine.clipped.as_slice();
-    let first = clipped.partition_point(|piece| piece.parent < t);
-    let pieces = &clipped[first..first + clipped[first..].partition_point(|piece| piece.parent == t)];
+    let pieces = frags.triangles.pieces_of(t);
     if pieces.is_empty() {
         let b = frags.bary[p];
-        let w = frags.affine.vertex_w[t as usize];
+        let w = frags.triangles.vertex_w[t as usize];
         let bw = [b[0] * w[0], b[1] * w[1], b[2] * w[2]];
         let sum = bw[0] + bw[1] + bw[2];
         return bw.map(|v| v / sum);

@@ -43,7 +43,7 @@ pub mod threads;
 pub mod viewport;
 
 pub use error::{Error, ErrorKind, Result};
-pub use fragments::{AffineSupport, Fragments, FragmentsRef, GBufferMut};
+pub use fragments::{TriangleData, Fragments, FragmentsRef, GBufferMut};
 pub use input::{ClipMesh, CullMode, Resolution, VertexIndex};
 pub use interpolate::{Attributes, InterpMode, interpolate};
 pub use pipeline::{RasterOptions, rasterize, rasterize_into};

@@ -5,7 +5,7 @@ use rayon::prelude::*;
 use crate::binning::{TILE_H, TileBins, TileGrid, bin_pieces};
 use crate::clip::ClipPlanes;
 use crate::error::Result;
-use crate::fragments::{AffineSupport, Fragments, GBufferMut};
+use crate::fragments::{TriangleData, Fragments, GBufferMut};
 use crate::input::{ClipMesh, CullMode, Resolution};
 use crate::raster::{TileScratch, raster_tile};
 use crate::resolve::{GBufferRow, resolve_row};
@@ -47,14 +47,14 @@ const SETUP_CHUNK: usize = 4096;
 /// assert_eq!(frags.depth[0], 0.5);
 /// ```
 pub fn rasterize(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions) -> Result<Fragments> {
-    let mut frags = Fragments::new(res);
-    frags.affine = rasterize_into(mesh, res, opts, frags.gbuffer_mut())?;
+    let mut frags = Fragments::zeroed(res);
+    frags.triangles = rasterize_into(mesh, res, opts, frags.gbuffer_mut())?;
     Ok(frags)
 }
 
 /// Rasterizes into existing planes (every pixel is written), so repeated frames reuse memory.
-/// Returns what affine interpolation needs.
-pub fn rasterize_into(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions, out: GBufferMut) -> Result<AffineSupport> {
+/// Returns the per-triangle data that interpolation needs.
+pub fn rasterize_into(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions, out: GBufferMut) -> Result<TriangleData> {
     out.check(res)?;
     let pool = threads::pool(threads::thread_count(opts.threads)?)?;
     Ok(pool.install(|| {
@@ -63,7 +63,7 @@ pub fn rasterize_into(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions, ou
         let bins = bin_pieces(grid, &setup.coverage);
         raster_and_resolve(&setup, &bins, out, opts.simd);
         let vertex_w = (0..mesh.triangles().len()).into_par_iter().map(|t| mesh.corners(t).map(|c| c[3])).collect();
-        AffineSupport { vertex_w, clipped: setup.clipped }
+        TriangleData { vertex_w, planes: setup.weights, clipped: setup.clipped }
     }))
 }
 

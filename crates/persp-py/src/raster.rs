@@ -3,7 +3,7 @@
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2};
 use persp_core::{
-    AffineSupport, Attributes, ClipMesh, CullMode, FragmentsRef, GBufferMut, InterpMode, RasterOptions, Resolution,
+    TriangleData, Attributes, ClipMesh, CullMode, FragmentsRef, GBufferMut, InterpMode, RasterOptions, Resolution,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -23,7 +23,7 @@ pub struct Fragments {
     depth: Py<PyArray2<f32>>,
     #[pyo3(get)]
     w: Py<PyArray2<f32>>,
-    affine: AffineSupport,
+    triangles: TriangleData,
 }
 
 #[pymethods]
@@ -37,7 +37,7 @@ impl Fragments {
     /// The number of triangles that were rasterized (the length `tri` must have in `interpolate`).
     #[getter]
     fn triangle_count(&self) -> usize {
-        self.affine.vertex_w.len()
+        self.triangles.count()
     }
 
     fn __repr__(&self) -> String {
@@ -45,7 +45,7 @@ impl Fragments {
             "Fragments(resolution=({}, {}), triangles={})",
             self.res.height(),
             self.res.width(),
-            self.affine.vertex_w.len()
+            self.triangles.count()
         )
     }
 }
@@ -107,9 +107,9 @@ pub fn rasterize<'py>(
                     depth: depth.as_slice_mut().map_err(contiguous)?,
                     w: w.as_slice_mut().map_err(contiguous)?,
                 };
-                let affine = py.detach(|| persp_core::rasterize_into(&mesh, res, &opts, gbuf)).map_err(to_py)?;
+                let triangles = py.detach(|| persp_core::rasterize_into(&mesh, res, &opts, gbuf)).map_err(to_py)?;
                 drop((tri_id, bary, depth, w));
-                target.affine = affine;
+                target.triangles = triangles;
             }
             Ok(out.unbind())
         }
@@ -126,7 +126,7 @@ pub fn rasterize<'py>(
                     .unbind(),
                 depth: Array2::from_shape_vec((h, w), frags.depth).map_err(shape_err)?.into_pyarray(py).unbind(),
                 w: Array2::from_shape_vec((h, w), frags.w).map_err(shape_err)?.into_pyarray(py).unbind(),
-                affine: frags.affine,
+                triangles: frags.triangles,
             };
             Py::new(py, fragments)
         }
@@ -153,7 +153,7 @@ pub fn interpolate<'py>(
         res: frags.res,
         tri_id: tri_id.as_slice().map_err(|_| PyValueError::new_err("frags.tri_id must stay C-contiguous"))?,
         bary: bytemuck::cast_slice(bary.as_slice().map_err(|_| PyValueError::new_err("frags.bary must stay C-contiguous"))?),
-        affine: &frags.affine,
+        triangles: &frags.triangles,
     };
     let values = match &tri {
         Indices::I32(t) => {

@@ -108,10 +108,10 @@ impl Fragments {
         let n = res.pixels();
         Fragments {
             res,
-            tri_id: vec![0; n],
-            bary: vec![[0.0; 3]; n],
-            depth: vec![0.0; n],
-            w: vec![0.0; n],
+            tri_id: vec![bytemuck::Zeroable::zeroed(); n],
+            bary: vec![bytemuck::Zeroable::zeroed(); n],
+            depth: vec![bytemuck::Zeroable::zeroed(); n],
+            w: vec![bytemuck::Zeroable::zeroed(); n],
             triangles: TriangleData::default(),
         }
     }

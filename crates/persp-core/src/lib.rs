@@ -39,6 +39,7 @@ pub mod raster;
 pub mod resolve;
 pub mod setup;
 pub mod simd;
+pub mod store;
 pub mod threads;
 pub mod viewport;
 

@@ -10,6 +10,7 @@ use crate::input::{ClipMesh, CullMode, Resolution};
 use crate::raster::{TileScratch, raster_tile};
 use crate::resolve::{GBufferRow, resolve_row};
 use crate::setup::{SetupBatch, SetupContext};
+use crate::store::{self, Stores};
 use crate::threads;
 use crate::viewport::Viewport;
 
@@ -48,20 +49,25 @@ const SETUP_CHUNK: usize = 4096;
 /// ```
 pub fn rasterize(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions) -> Result<Fragments> {
     let mut frags = Fragments::zeroed(res);
-    frags.triangles = rasterize_into(mesh, res, opts, frags.gbuffer_mut())?;
+    frags.triangles = run(mesh, res, opts, frags.gbuffer_mut(), Stores::Cached)?;
     Ok(frags)
 }
 
-/// Rasterizes into existing planes (every pixel is written), so repeated frames reuse memory.
+/// Rasterizes into existing planes (every pixel is written), so repeated frames reuse memory;
+/// the planes are written with streaming stores (`store`), best when they were written before.
 /// Returns the per-triangle data that interpolation needs.
 pub fn rasterize_into(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions, out: GBufferMut) -> Result<TriangleData> {
+    run(mesh, res, opts, out, Stores::Streaming)
+}
+
+fn run(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions, out: GBufferMut, stores: Stores) -> Result<TriangleData> {
     out.check(res)?;
     let pool = threads::pool(threads::thread_count(opts.threads)?)?;
     Ok(pool.install(|| {
         let setup = setup_all(mesh, res, opts.cull);
         let grid = TileGrid::new(res.width(), res.height());
         let bins = bin_pieces(grid, &setup.coverage);
-        raster_and_resolve(&setup, &bins, out, opts.simd);
+        raster_and_resolve(&setup, &bins, out, opts.simd, stores);
         let vertex_w = (0..mesh.triangles().len()).into_par_iter().map(|t| mesh.corners(t).map(|c| c[3])).collect();
         TriangleData { vertex_w, planes: setup.weights, clipped: setup.clipped }
     }))
@@ -99,7 +105,7 @@ fn setup_all(mesh: &ClipMesh, res: Resolution, cull: CullMode) -> SetupBatch {
 
 /// Tiles in parallel: each worker takes a band of `TILE_H` image rows, walks its tiles left to
 /// right, and writes the band's rows of the output (disjoint slices: no locking, no unsafe).
-fn raster_and_resolve(setup: &SetupBatch, bins: &TileBins, out: GBufferMut, simd: bool) {
+fn raster_and_resolve(setup: &SetupBatch, bins: &TileBins, out: GBufferMut, simd: bool, stores: Stores) {
     let grid = bins.grid;
     let band = TILE_H * grid.width;
     out.tri_id
@@ -121,8 +127,9 @@ fn raster_and_resolve(setup: &SetupBatch, bins: &TileBins, out: GBufferMut, simd
                         depth: &mut depth[span.clone()],
                         w: &mut w[span],
                     };
-                    resolve_row(row, cols, local, scratch, &setup.weights, row_out, simd);
+                    resolve_row(row, cols, local, scratch, &setup.weights, row_out, simd, stores);
                 }
             }
+            store::fence();
         });
 }

@@ -4,10 +4,14 @@
 //! then `w = 1 / sum q` (paper eq. 12) and `b_i = q_i / sum q` (eq. 16), in f64, rounded once to
 //! f32. Runs of pixels with the same winner share the planes' row parts, and the loop over a run
 //! vectorizes. Empty pixels get `tri_id = -1`, zero weights, and `+inf` depth and w.
+//!
+//! A row is resolved into a small staging buffer (in L1) and then streamed out to the image with
+//! non-temporal stores (`store`), which write the G-buffer without first reading it.
 
 use crate::binning::TILE_W;
 use crate::raster::{EMPTY, TileScratch};
 use crate::setup::WeightPlanes;
+use crate::store::Stores;
 
 /// One image row of the G-buffer, as slices of the output planes.
 pub struct GBufferRow<'a> {
@@ -27,14 +31,15 @@ pub fn resolve_row(
     weights: &[WeightPlanes],
     out: GBufferRow<'_>,
     simd: bool,
+    stores: Stores,
 ) {
     #[cfg(target_arch = "x86_64")]
     if simd && crate::simd::avx2_available() {
         // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        unsafe { resolve_row_avx2(row, cols, tile_row, scratch, weights, out) };
+        unsafe { resolve_row_avx2(row, cols, tile_row, scratch, weights, out, stores) };
         return;
     }
-    resolve_row_generic(row, cols, tile_row, scratch, weights, out);
+    resolve_row_generic(row, cols, tile_row, scratch, weights, out, stores);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -46,8 +51,9 @@ fn resolve_row_avx2(
     scratch: &TileScratch,
     weights: &[WeightPlanes],
     out: GBufferRow<'_>,
+    stores: Stores,
 ) {
-    resolve_row_generic(row, cols, tile_row, scratch, weights, out);
+    resolve_row_generic(row, cols, tile_row, scratch, weights, out, stores);
 }
 
 #[inline(always)]
@@ -58,10 +64,19 @@ fn resolve_row_generic(
     scratch: &TileScratch,
     weights: &[WeightPlanes],
     out: GBufferRow<'_>,
+    stores: Stores,
 ) {
     let n = (cols.1 - cols.0 + 1) as usize;
     let ids = &scratch.id[tile_row * TILE_W..][..n];
     let depths = &scratch.depth[tile_row * TILE_W..][..n];
+    let mut stage = Staging { tri_id: [0; TILE_W], bary: [[0.0; 3]; TILE_W], depth: [0.0; TILE_W], w: [0.0; TILE_W] };
+    let image = out;
+    let out = GBufferRow {
+        tri_id: &mut stage.tri_id[..n],
+        bary: &mut stage.bary[..n],
+        depth: &mut stage.depth[..n],
+        w: &mut stage.w[..n],
+    };
     let mut start = 0;
     while start < n {
         let id = ids[start];
@@ -94,4 +109,16 @@ fn resolve_row_generic(
         }
         start = end;
     }
+    stores.copy(image.tri_id, &stage.tri_id[..n]);
+    stores.copy(image.bary, &stage.bary[..n]);
+    stores.copy(image.depth, &stage.depth[..n]);
+    stores.copy(image.w, &stage.w[..n]);
+}
+
+/// One tile row of output, resolved before it is streamed to the image.
+struct Staging {
+    tri_id: [i32; TILE_W],
+    bary: [[f32; 3]; TILE_W],
+    depth: [f32; TILE_W],
+    w: [f32; TILE_W],
 }

@@ -53,7 +53,8 @@ fn time(name: &str, pos: &[[f32; 4]], tri: &[[u32; 3]], res: Resolution, cull: C
             }
             best = best.min(t0.elapsed().as_secs_f64());
             let t0 = Instant::now();
-            frags.triangles = rasterize_into(&mesh, res, &opts, frags.gbuffer_mut()).unwrap();
+            let (out, triangles) = frags.split_mut();
+            rasterize_into(&mesh, res, &opts, out, triangles).unwrap();
             best_reuse = best_reuse.min(t0.elapsed().as_secs_f64());
         }
         line += &format!(

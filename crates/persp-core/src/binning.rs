@@ -8,16 +8,32 @@
 //! Bins keep submission (triangle index) order, which together with the depth test's tie rule
 //! makes the output independent of how tiles are spread over threads.
 
-use crate::setup::CoverageTri;
+use crate::setup::{CoverageTri, SetupBatch};
 
 /// Tile width in pixels: a row of a tile is 256 bytes of depth, four cache lines.
 pub const TILE_W: usize = 64;
 /// Tile height in pixels; the tile's scratch (f64 depth + u32 id) is 24 KiB, within L1/L2.
 pub const TILE_H: usize = 32;
 
+/// Triangles per setup batch, the unit of parallel setup work. Batches stay separate (no copy
+/// into one array): a bin entry names its batch and its piece within it.
+pub const BATCH_TRIANGLES: usize = 4096;
+
+/// Bits of a bin entry for the piece within its batch: a batch has at most 7 pieces a triangle
+/// (a triangle clipped by 6 planes has at most 9 corners), 28672 < 2^15.
+const LOCAL_BITS: u32 = 15;
+
 /// Bin entries carry this bit when the piece covers every pixel center of the tile it is binned
 /// in (within its bounding box).
 pub const FULL: u32 = 1 << 31;
+
+/// The piece a bin entry names, and whether it covers the whole tile.
+#[inline(always)]
+pub fn lookup(batches: &[SetupBatch], entry: u32) -> (&CoverageTri, bool) {
+    let batch = ((entry & !FULL) >> LOCAL_BITS) as usize;
+    let local = (entry & ((1 << LOCAL_BITS) - 1)) as usize;
+    (&batches[batch].coverage[local], entry & FULL != 0)
+}
 
 /// How an image is cut into tiles.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,28 +61,32 @@ impl TileGrid {
 
 /// Per-tile lists of indices into the coverage array, row-major over tiles.
 #[derive(Debug)]
-pub struct TileBins {
+pub struct TileBins<'a> {
     pub grid: TileGrid,
-    pub bins: Vec<Vec<u32>>,
+    pub bins: &'a [Vec<u32>],
 }
 
-impl TileBins {
+impl TileBins<'_> {
     pub fn bin(&self, tile_row: usize, tile_col: usize) -> &[u32] {
         &self.bins[tile_row * self.grid.cols + tile_col]
     }
 }
 
-/// Bins `coverage` (in order) into the tiles of `grid`.
-pub fn bin_pieces(grid: TileGrid, coverage: &[CoverageTri]) -> TileBins {
-    let mut bins = vec![Vec::new(); grid.rows * grid.cols];
-    for (index, piece) in coverage.iter().enumerate() {
+/// Bins the pieces of `batches` (in order) into the tiles of `grid`, reusing the lists in `bins`.
+pub fn bin_pieces(grid: TileGrid, batches: &[SetupBatch], bins: &mut Vec<Vec<u32>>) {
+    bins.resize_with(grid.rows * grid.cols, Vec::new);
+    bins.iter_mut().for_each(Vec::clear);
+    let pieces = batches.iter().enumerate().flat_map(|(b, batch)| {
+        batch.coverage.iter().enumerate().map(move |(local, piece)| (((b as u32) << LOCAL_BITS) | local as u32, piece))
+    });
+    for (index, piece) in pieces {
         let [r0, r1, c0, c1] = piece.bbox.map(|v| v as usize);
         let (tr0, tr1, tc0, tc1) = (r0 / TILE_H, r1 / TILE_H, c0 / TILE_W, c1 / TILE_W);
         let single = tr0 == tr1 && tc0 == tc1;
         for tr in tr0..=tr1 {
             for tc in tc0..=tc1 {
                 let entry = if single {
-                    index as u32
+                    index
                 } else {
                     let (rows, cols) = grid.tile_rect(tr, tc);
                     let rows = (rows.0.max(r0 as i64), rows.1.min(r1 as i64));
@@ -75,11 +95,10 @@ pub fn bin_pieces(grid: TileGrid, coverage: &[CoverageTri]) -> TileBins {
                         continue;
                     }
                     let full = piece.edges.iter().all(|e| e.min_over(rows, cols) >= 0);
-                    index as u32 | if full { FULL } else { 0 }
+                    index | if full { FULL } else { 0 }
                 };
                 bins[tr * grid.cols + tc].push(entry);
             }
         }
     }
-    TileBins { grid, bins }
 }

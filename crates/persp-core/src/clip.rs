@@ -96,16 +96,22 @@ impl ClipPlanes {
     /// Clips one triangle given by its clip-space corners.
     pub fn clip(&self, corners: &[[f32; 4]; 3]) -> Clipped {
         let pos = corners.map(|c| c.map(f64::from));
-        let mut outside_mask = 0u32; // bit p: some corner is outside plane p
-        for (p, plane) in self.planes.iter().enumerate() {
-            let d = pos.map(|v| Self::distance(plane, &v));
-            if d.iter().all(|&d| d < 0.0) {
-                return Clipped::Outside;
-            }
-            if d.iter().any(|&d| d < 0.0) {
-                outside_mask |= 1 << p;
-            }
+        // Outcodes: bit p set where a corner is outside plane p (the same test as `distance`,
+        // written out for the fast path every triangle takes).
+        let (kx, ky) = (self.planes[2][3], self.planes[4][3]);
+        let code = |&[x, y, z, w]: &[f64; 4]| -> u32 {
+            (z < -w) as u32
+                | ((z > w) as u32) << 1
+                | ((x > kx * w) as u32) << 2
+                | ((x < -(kx * w)) as u32) << 3
+                | ((y > ky * w) as u32) << 4
+                | ((y < -(ky * w)) as u32) << 5
+        };
+        let codes = pos.map(|v| code(&v));
+        if codes[0] & codes[1] & codes[2] != 0 {
+            return Clipped::Outside;
         }
+        let outside_mask = codes[0] | codes[1] | codes[2];
         // w > 0 at every corner is implied by near and far (w >= |z|) except for w == z == 0.
         if outside_mask == 0 && pos.iter().all(|v| v[3] > 0.0) {
             return Clipped::Inside;

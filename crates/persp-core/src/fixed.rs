@@ -26,8 +26,11 @@ pub const HALF_PIXEL: i64 = ONE_PIXEL / 2;
 pub const GUARD_BAND_PIXELS: f64 = (1u32 << 17) as f64;
 
 /// Snaps a continuous pixel coordinate to the sub-pixel grid (round half away from zero).
+/// Written as add-and-truncate because `f64::round` is a library call on baseline x86_64.
+#[inline]
 pub fn snap(pixel: f64) -> i64 {
-    (pixel * ONE_PIXEL as f64).round() as i64
+    let v = pixel * ONE_PIXEL as f64;
+    (v + 0.5f64.copysign(v)) as i64
 }
 
 /// The sub-pixel coordinate of the center of pixel `index` (a column or a row).
@@ -59,5 +62,10 @@ mod tests {
         assert_eq!(last_center_at_or_before(895), 2);
         assert_eq!(last_center_at_or_before(-1), -1);
         assert_eq!(snap(3.5), 896);
+        // Half-way cases round away from zero, on both sides.
+        assert_eq!(snap(1.0 / 512.0), 1);
+        assert_eq!(snap(-1.0 / 512.0), -1);
+        assert_eq!(snap(0.9 / 512.0), 0);
+        assert_eq!(snap(-3.0 / 512.0), -2);
     }
 }

@@ -2,7 +2,8 @@
 //! (`interpolate`, and texturing and shading after it), as nvdiffrast splits its ops.
 
 use crate::error::{Error, Result};
-use crate::input::Resolution;
+use crate::input::{ClipMesh, Resolution};
+use crate::viewport::Viewport;
 use crate::setup::{ClippedPiece, WeightPlanes};
 
 /// The G-buffer, row-major `(height, width)` planes; row 0 is the top of the image.
@@ -24,33 +25,61 @@ pub struct Fragments {
     pub triangles: TriangleData,
 }
 
-/// Per-triangle data for the operations that consume a G-buffer.
+/// Per-triangle data for the operations that consume a G-buffer (which receive no positions):
+/// a copy of the clip-space vertices and triangles that were rasterized, and the pieces of the
+/// clipped triangles.
 ///
 /// - Affine (screen-space linear) interpolation: for a triangle that was not clipped, the
 ///   screen-space weights follow from the perspective ones and the corners' `w`:
 ///   `lambda_i = b_i w_i / sum_j b_j w_j`. A near- or far-clipped triangle is interpolated as
 ///   OpenGL does: linearly in screen space over each piece of its clipped polygon, with the true
-///   (perspective-correct) values at the polygon's new corners; `clipped` keeps those pieces.
-/// - Screen-space derivatives: the planes of `q_i = b_i / w` of every triangle that covers a pixel
-///   (`planes`), whose constant slopes give `d b_i / dx = w (dq_i/dx - b_i sum_j dq_j/dx)`.
-///
-/// `planes` and `clipped` are sorted by parent triangle.
-#[derive(Debug, Clone, PartialEq, Default)]
+///   (perspective-correct) values at the polygon's new corners; `clipped` keeps those pieces,
+///   sorted by parent.
+/// - Screen-space derivatives: [`planes_of`](Self::planes_of) gives the planes of `q_i = b_i / w`,
+///   whose constant slopes give `d b_i / dx = w (dq_i/dx - b_i sum_j dq_j/dx)`.
+#[derive(Debug, Clone, PartialEq)]
 pub struct TriangleData {
-    pub vertex_w: Vec<[f32; 3]>,
-    pub planes: Vec<WeightPlanes>,
+    pub pos: Vec<[f32; 4]>,
+    pub tri: Vec<[u32; 3]>,
+    pub viewport: Viewport,
     pub clipped: Vec<ClippedPiece>,
 }
 
 impl TriangleData {
-    /// The number of triangles that were rasterized.
-    pub fn count(&self) -> usize {
-        self.vertex_w.len()
+    /// No triangles, for an image of this size.
+    pub fn empty(res: Resolution) -> Self {
+        TriangleData { pos: Vec::new(), tri: Vec::new(), viewport: Viewport::new(res), clipped: Vec::new() }
     }
 
-    /// The weight planes of triangle `t`, if it survived clipping and culling.
-    pub fn planes_of(&self, t: u32) -> Option<&WeightPlanes> {
-        self.planes.binary_search_by_key(&t, |p| p.parent).ok().map(|i| &self.planes[i])
+    /// Replaces the contents with `mesh`'s, reusing the memory.
+    pub fn refill(&mut self, mesh: &ClipMesh, res: Resolution, clipped: &[ClippedPiece]) {
+        self.pos.clear();
+        self.pos.extend_from_slice(mesh.positions());
+        self.tri.clear();
+        self.tri.extend_from_slice(mesh.triangles());
+        self.viewport = Viewport::new(res);
+        self.clipped.clear();
+        self.clipped.extend_from_slice(clipped);
+    }
+
+    /// The number of triangles that were rasterized.
+    pub fn count(&self) -> usize {
+        self.tri.len()
+    }
+
+    /// The clip-space corners of triangle `t`.
+    pub fn corners(&self, t: u32) -> [[f32; 4]; 3] {
+        self.tri[t as usize].map(|i| self.pos[i as usize])
+    }
+
+    /// The clip-space `w` of triangle `t`'s corners.
+    pub fn vertex_w(&self, t: u32) -> [f32; 3] {
+        self.corners(t).map(|c| c[3])
+    }
+
+    /// The weight planes of triangle `t` (`None` if it is edge-on), exactly as resolve used them.
+    pub fn planes_of(&self, t: u32) -> Option<WeightPlanes> {
+        WeightPlanes::new(&self.viewport, &self.corners(t))
     }
 
     /// The pieces of triangle `t` if it was clipped (empty otherwise).
@@ -62,6 +91,7 @@ impl TriangleData {
 }
 
 /// Mutable G-buffer planes to render into (for reusing buffers across frames).
+#[derive(Debug)]
 pub struct GBufferMut<'a> {
     pub tri_id: &'a mut [i32],
     pub bary: &'a mut [[f32; 3]],
@@ -70,6 +100,7 @@ pub struct GBufferMut<'a> {
 }
 
 impl GBufferMut<'_> {
+
     /// Checks that every plane holds exactly `res.pixels()` elements.
     pub fn check(&self, res: Resolution) -> Result<()> {
         let n = res.pixels();
@@ -112,12 +143,14 @@ impl Fragments {
             bary: vec![bytemuck::Zeroable::zeroed(); n],
             depth: vec![bytemuck::Zeroable::zeroed(); n],
             w: vec![bytemuck::Zeroable::zeroed(); n],
-            triangles: TriangleData::default(),
+            triangles: TriangleData::empty(res),
         }
     }
 
-    pub fn gbuffer_mut(&mut self) -> GBufferMut<'_> {
-        GBufferMut { tri_id: &mut self.tri_id, bary: &mut self.bary, depth: &mut self.depth, w: &mut self.w }
+    /// The planes and the per-triangle data, to render into with `rasterize_into`.
+    pub fn split_mut(&mut self) -> (GBufferMut<'_>, &mut TriangleData) {
+        let gbuf = GBufferMut { tri_id: &mut self.tri_id, bary: &mut self.bary, depth: &mut self.depth, w: &mut self.w };
+        (gbuf, &mut self.triangles)
     }
 
     pub fn view(&self) -> FragmentsRef<'_> {

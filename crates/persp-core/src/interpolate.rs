@@ -149,7 +149,7 @@ fn affine_weights(frags: FragmentsRef, t: u32, p: usize, row: usize, col: usize)
     let pieces = frags.triangles.pieces_of(t);
     if pieces.is_empty() {
         let b = frags.bary[p];
-        let w = frags.triangles.vertex_w[t as usize];
+        let w = frags.triangles.vertex_w(t);
         let bw = [b[0] * w[0], b[1] * w[1], b[2] * w[2]];
         let sum = bw[0] + bw[1] + bw[2];
         return bw.map(|v| v / sum);

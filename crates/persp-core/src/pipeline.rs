@@ -1,15 +1,17 @@
 //! The only place that calls the stages in order (see the crate doc for the list).
 
+use std::sync::Mutex;
+
 use rayon::prelude::*;
 
-use crate::binning::{TILE_H, TileBins, TileGrid, bin_pieces};
+use crate::binning::{BATCH_TRIANGLES, TILE_H, TileBins, TileGrid, bin_pieces};
 use crate::clip::ClipPlanes;
 use crate::error::Result;
 use crate::fragments::{TriangleData, Fragments, GBufferMut};
 use crate::input::{ClipMesh, CullMode, Resolution};
 use crate::raster::{TileScratch, raster_tile};
 use crate::resolve::{GBufferRow, resolve_row};
-use crate::setup::{SetupBatch, SetupContext};
+use crate::setup::{ClippedPiece, SetupBatch, SetupContext};
 use crate::store::{self, Stores};
 use crate::threads;
 use crate::viewport::Viewport;
@@ -32,8 +34,6 @@ impl Default for RasterOptions {
     }
 }
 
-/// Triangles per unit of parallel setup work.
-const SETUP_CHUNK: usize = 4096;
 
 /// Rasterizes clip-space triangles into a new G-buffer.
 ///
@@ -49,63 +49,120 @@ const SETUP_CHUNK: usize = 4096;
 /// ```
 pub fn rasterize(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions) -> Result<Fragments> {
     let mut frags = Fragments::zeroed(res);
-    frags.triangles = run(mesh, res, opts, frags.gbuffer_mut(), Stores::Cached)?;
+    let (out, triangles) = frags.split_mut();
+    render(mesh, res, opts, out, triangles, Stores::Cached)?;
     Ok(frags)
 }
 
-/// Rasterizes into existing planes (every pixel is written), so repeated frames reuse memory;
-/// the planes are written with streaming stores (`store`), best when they were written before.
-/// Returns the per-triangle data that interpolation needs.
-pub fn rasterize_into(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions, out: GBufferMut) -> Result<TriangleData> {
-    run(mesh, res, opts, out, Stores::Streaming)
+/// Rasterizes into existing planes (every pixel is written) and per-triangle data, so that
+/// repeated frames reuse all their memory; the planes are written with streaming stores
+/// (`store`), best when they were written before.
+///
+/// ```
+/// use persp_core::*;
+/// let pos = [[-1.0, -1.0, 0.0, 1.0], [1.0, -1.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]];
+/// let mesh = ClipMesh::new(&pos, &[[0u32, 1, 2]]).unwrap();
+/// let res = Resolution::new(16, 16).unwrap();
+/// let mut frags = rasterize(&mesh, res, &RasterOptions::default()).unwrap();
+/// let first = frags.clone();
+/// let (out, triangles) = frags.split_mut();
+/// rasterize_into(&mesh, res, &RasterOptions::default(), out, triangles).unwrap();
+/// assert_eq!(frags, first);
+/// ```
+pub fn rasterize_into(
+    mesh: &ClipMesh,
+    res: Resolution,
+    opts: &RasterOptions,
+    out: GBufferMut,
+    triangles: &mut TriangleData,
+) -> Result<()> {
+    render(mesh, res, opts, out, triangles, Stores::Streaming)
 }
 
-fn run(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions, out: GBufferMut, stores: Stores) -> Result<TriangleData> {
+fn render(
+    mesh: &ClipMesh,
+    res: Resolution,
+    opts: &RasterOptions,
+    out: GBufferMut,
+    triangles: &mut TriangleData,
+    stores: Stores,
+) -> Result<()> {
     out.check(res)?;
-    let pool = threads::pool(threads::thread_count(opts.threads)?)?;
-    Ok(pool.install(|| {
-        let setup = setup_all(mesh, res, opts.cull);
-        let grid = TileGrid::new(res.width(), res.height());
-        let bins = bin_pieces(grid, &setup.coverage);
-        raster_and_resolve(&setup, &bins, out, opts.simd, stores);
-        let vertex_w = (0..mesh.triangles().len()).into_par_iter().map(|t| mesh.corners(t).map(|c| c[3])).collect();
-        TriangleData { vertex_w, planes: setup.weights, clipped: setup.clipped }
-    }))
+    Workspace::with_cached(|ws| ws.run(mesh, res, opts, out, triangles, stores))
 }
 
-/// Clip and setup for every triangle, in parallel chunks, concatenated in triangle order.
-fn setup_all(mesh: &ClipMesh, res: Resolution, cull: CullMode) -> SetupBatch {
-    let viewport = Viewport::new(res);
-    let planes = ClipPlanes::new(&viewport);
-    let ctx = SetupContext { viewport, res, cull };
-    let n = mesh.triangles().len();
-    let batches: Vec<SetupBatch> = (0..n.div_ceil(SETUP_CHUNK))
-        .into_par_iter()
-        .map(|chunk| {
-            let mut batch = SetupBatch::default();
-            for t in chunk * SETUP_CHUNK..((chunk + 1) * SETUP_CHUNK).min(n) {
-                let corners = mesh.corners(t);
-                ctx.setup(t as u32, &corners, &planes.clip(&corners), &mut batch);
-            }
-            batch
-        })
-        .collect();
-    let mut all = SetupBatch::default();
-    for mut batch in batches {
-        let offset = all.weights.len() as u32;
-        all.coverage.extend(batch.coverage.iter_mut().map(|c| {
-            c.weights += offset;
-            *c
-        }));
-        all.weights.append(&mut batch.weights);
-        all.clipped.append(&mut batch.clipped);
+/// The working memory of one call (setup batches, pieces, bins), kept between calls so that
+/// repeated frames allocate nothing: O(triangles), no per-pixel or per-triangle allocation.
+#[derive(Default)]
+struct Workspace {
+    batches: Vec<SetupBatch>,
+    clipped: Vec<ClippedPiece>,
+    bins: Vec<Vec<u32>>,
+}
+
+impl Workspace {
+    /// Runs `f` with a workspace from the process-wide cache (or a new one if another call holds
+    /// them all), and returns it to the cache afterwards.
+    fn with_cached<T>(f: impl FnOnce(&mut Workspace) -> T) -> T {
+        static CACHE: Mutex<Vec<Workspace>> = Mutex::new(Vec::new());
+        let take = || CACHE.lock().unwrap_or_else(|e| e.into_inner()).pop();
+        let mut ws = take().unwrap_or_default();
+        let out = f(&mut ws);
+        CACHE.lock().unwrap_or_else(|e| e.into_inner()).push(ws);
+        out
     }
-    all
+
+    fn run(
+        &mut self,
+        mesh: &ClipMesh,
+        res: Resolution,
+        opts: &RasterOptions,
+        out: GBufferMut,
+        triangles: &mut TriangleData,
+        stores: Stores,
+    ) -> Result<()> {
+        let pool = threads::pool(threads::thread_count(opts.threads)?)?;
+        pool.install(|| {
+            let viewport = Viewport::new(res);
+            self.setup_all(mesh, viewport, res, opts.cull);
+            let grid = TileGrid::new(res.width(), res.height());
+            bin_pieces(grid, &self.batches, &mut self.bins);
+            let bins = TileBins { grid, bins: &self.bins };
+            raster_and_resolve(mesh, &viewport, &self.batches, &bins, out, opts.simd, stores);
+            self.clipped.clear();
+            self.clipped.extend(self.batches.iter().flat_map(|b| b.clipped.iter().copied()));
+            triangles.refill(mesh, res, &self.clipped);
+        });
+        Ok(())
+    }
+
+    /// Clip and setup for every triangle, in parallel batches (kept in triangle order).
+    fn setup_all(&mut self, mesh: &ClipMesh, viewport: Viewport, res: Resolution, cull: CullMode) {
+        let planes = ClipPlanes::new(&viewport);
+        let ctx = SetupContext { viewport, res, cull };
+        let n = mesh.triangles().len();
+        self.batches.resize_with(n.div_ceil(BATCH_TRIANGLES), Default::default);
+        self.batches.par_iter_mut().enumerate().for_each(|(chunk, batch)| {
+            batch.clear();
+            for t in chunk * BATCH_TRIANGLES..((chunk + 1) * BATCH_TRIANGLES).min(n) {
+                let corners = mesh.corners(t);
+                ctx.setup(t as u32, &corners, &planes.clip(&corners), batch);
+            }
+        });
+    }
 }
 
 /// Tiles in parallel: each worker takes a band of `TILE_H` image rows, walks its tiles left to
 /// right, and writes the band's rows of the output (disjoint slices: no locking, no unsafe).
-fn raster_and_resolve(setup: &SetupBatch, bins: &TileBins, out: GBufferMut, simd: bool, stores: Stores) {
+fn raster_and_resolve(
+    mesh: &ClipMesh,
+    viewport: &Viewport,
+    batches: &[SetupBatch],
+    bins: &TileBins<'_>,
+    out: GBufferMut,
+    simd: bool,
+    stores: Stores,
+) {
     let grid = bins.grid;
     let band = TILE_H * grid.width;
     out.tri_id
@@ -117,7 +174,7 @@ fn raster_and_resolve(setup: &SetupBatch, bins: &TileBins, out: GBufferMut, simd
         .for_each_init(TileScratch::default, |scratch, (tile_row, (((tri_id, bary), depth), w))| {
             for tile_col in 0..grid.cols {
                 let (rows, cols) = grid.tile_rect(tile_row, tile_col);
-                raster_tile(rows, cols, bins.bin(tile_row, tile_col), &setup.coverage, scratch, simd);
+                raster_tile(rows, cols, bins.bin(tile_row, tile_col), batches, scratch, simd);
                 for row in rows.0..=rows.1 {
                     let local = (row - rows.0) as usize;
                     let span = local * grid.width + cols.0 as usize..local * grid.width + cols.1 as usize + 1;
@@ -127,7 +184,7 @@ fn raster_and_resolve(setup: &SetupBatch, bins: &TileBins, out: GBufferMut, simd
                         depth: &mut depth[span.clone()],
                         w: &mut w[span],
                     };
-                    resolve_row(row, cols, local, scratch, &setup.weights, row_out, simd, stores);
+                    resolve_row(row, cols, local, scratch, mesh, viewport, row_out, simd, stores);
                 }
             }
             store::fence();

@@ -7,12 +7,17 @@
 //! taken only by a strictly smaller value. Since pieces arrive in triangle order, an exact tie
 //! keeps the lower triangle index.
 //!
-//! The tile keeps, per pixel, the winning depth and the index of the winner's weight planes;
+//! Narrow pieces (at most `NARROW` columns in the tile, the common case in dense meshes) skip the
+//! three divisions a row costs: their edge functions are stepped pixel by pixel instead, which is
+//! the same integer test, so the coverage is identical.
+//!
+//! The tile keeps, per pixel, the winning depth and the winner's triangle index;
 //! `resolve` turns those into the G-buffer afterwards, once per pixel (a visibility buffer), so
 //! overdraw costs only the depth test.
 
-use crate::binning::{FULL, TILE_H, TILE_W};
-use crate::setup::CoverageTri;
+use crate::binning::{TILE_H, TILE_W, lookup};
+use crate::fixed::ONE_PIXEL;
+use crate::setup::{CoverageTri, SetupBatch};
 
 /// `id` of a pixel no piece covers.
 pub const EMPTY: u32 = u32::MAX;
@@ -34,25 +39,25 @@ pub fn raster_tile(
     rows: (i64, i64),
     cols: (i64, i64),
     bin: &[u32],
-    coverage: &[CoverageTri],
+    batches: &[SetupBatch],
     scratch: &mut TileScratch,
     simd: bool,
 ) {
     #[cfg(target_arch = "x86_64")]
     if simd && crate::simd::avx2_available() {
         // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        unsafe { raster_tile_avx2(rows, cols, bin, coverage, scratch) };
+        unsafe { raster_tile_avx2(rows, cols, bin, batches, scratch) };
         return;
     }
-    raster_tile_generic(rows, cols, bin, coverage, scratch);
+    raster_tile_generic(rows, cols, bin, batches, scratch);
 }
 
 /// The same code compiled for AVX2: the compiler vectorizes the depth loop 4 doubles wide. No FMA
 /// is enabled, so every result is bit-identical to the generic path (tested).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn raster_tile_avx2(rows: (i64, i64), cols: (i64, i64), bin: &[u32], coverage: &[CoverageTri], scratch: &mut TileScratch) {
-    raster_tile_generic(rows, cols, bin, coverage, scratch);
+fn raster_tile_avx2(rows: (i64, i64), cols: (i64, i64), bin: &[u32], batches: &[SetupBatch], scratch: &mut TileScratch) {
+    raster_tile_generic(rows, cols, bin, batches, scratch);
 }
 
 #[inline(always)]
@@ -60,17 +65,20 @@ fn raster_tile_generic(
     rows: (i64, i64),
     cols: (i64, i64),
     bin: &[u32],
-    coverage: &[CoverageTri],
+    batches: &[SetupBatch],
     scratch: &mut TileScratch,
 ) {
     scratch.depth.fill(f64::INFINITY);
     scratch.id.fill(EMPTY);
     for &entry in bin {
-        let piece = &coverage[(entry & !FULL) as usize];
-        let full = entry & FULL != 0;
+        let (piece, full) = lookup(batches, entry);
         let [br0, br1, bc0, bc1] = piece.bbox.map(i64::from);
         let (r0, r1) = (rows.0.max(br0), rows.1.min(br1));
         let (c0, c1) = (cols.0.max(bc0), cols.1.min(bc1));
+        if !full && c1 - c0 < NARROW {
+            raster_narrow(piece, (r0, r1), (c0, c1), rows, cols, scratch);
+            continue;
+        }
         for row in r0..=r1 {
             let (mut lo, mut hi) = (c0, c1);
             if !full {
@@ -90,8 +98,42 @@ fn raster_tile_generic(
                 lo as f64,
                 piece.depth.a,
                 piece.depth.row_part(row as f64),
-                piece.weights,
+                piece.parent,
             );
+        }
+    }
+}
+
+/// Pieces spanning fewer columns than this in a tile are covered pixel by pixel.
+const NARROW: i64 = 8;
+
+/// Coverage by stepping the edge functions across each row of a narrow piece.
+#[inline(always)]
+fn raster_narrow(
+    piece: &CoverageTri,
+    (r0, r1): (i64, i64),
+    (c0, c1): (i64, i64),
+    rows: (i64, i64),
+    cols: (i64, i64),
+    scratch: &mut TileScratch,
+) {
+    let steps = piece.edges.map(|e| e.a * ONE_PIXEL);
+    for row in r0..=r1 {
+        let mut e = piece.edges.map(|e| e.at_pixel(row, c0));
+        let row_part = piece.depth.row_part(row as f64);
+        let base = (row - rows.0) as usize * TILE_W;
+        for col in c0..=c1 {
+            if e[0] >= 0 && e[1] >= 0 && e[2] >= 0 {
+                let i = base + (col - cols.0) as usize;
+                let z = piece.depth.at(col as f64, row_part);
+                if z < scratch.depth[i] {
+                    scratch.depth[i] = z;
+                    scratch.id[i] = piece.parent;
+                }
+            }
+            for k in 0..3 {
+                e[k] += steps[k];
+            }
         }
     }
 }
@@ -100,7 +142,7 @@ fn raster_tile_generic(
 #[inline(always)]
 fn depth_test_span(depth: &mut [f64], id: &mut [u32], first_col: f64, a: f64, row_part: f64, winner: u32) {
     for (i, (d, id)) in depth.iter_mut().zip(id.iter_mut()).enumerate() {
-        let z = a * (first_col + i as f64) + row_part;
+        let z = a * (first_col + i as f64) + row_part; // = Plane::at, bit for bit
         let nearer = z < *d;
         *d = if nearer { z } else { *d };
         *id = if nearer { winner } else { *id };

@@ -1,6 +1,8 @@
 //! Stage 7, **resolve**: a tile's visibility (winner and depth per pixel) into the G-buffer.
 //!
-//! Once per covered pixel, the winner's weight planes give `q_i = b_i / w` (setup's module doc),
+//! Once per run of pixels with the same winner, its weight planes are recomputed from its corners
+//! ([`WeightPlanes::new`], the function setup uses). Once per covered pixel they give
+//! `q_i = b_i / w` (setup's module doc),
 //! then `w = 1 / sum q` (paper eq. 12) and `b_i = q_i / sum q` (eq. 16), in f64, rounded once to
 //! f32. Runs of pixels with the same winner share the planes' row parts, and the loop over a run
 //! vectorizes. Empty pixels get `tri_id = -1`, zero weights, and `+inf` depth and w.
@@ -10,7 +12,9 @@
 
 use crate::binning::TILE_W;
 use crate::raster::{EMPTY, TileScratch};
+use crate::input::ClipMesh;
 use crate::setup::WeightPlanes;
+use crate::viewport::Viewport;
 use crate::store::Stores;
 
 /// One image row of the G-buffer, as slices of the output planes.
@@ -28,7 +32,8 @@ pub fn resolve_row(
     cols: (i64, i64),
     tile_row: usize,
     scratch: &TileScratch,
-    weights: &[WeightPlanes],
+    mesh: &ClipMesh,
+    viewport: &Viewport,
     out: GBufferRow<'_>,
     simd: bool,
     stores: Stores,
@@ -36,10 +41,10 @@ pub fn resolve_row(
     #[cfg(target_arch = "x86_64")]
     if simd && crate::simd::avx2_available() {
         // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        unsafe { resolve_row_avx2(row, cols, tile_row, scratch, weights, out, stores) };
+        unsafe { resolve_row_avx2(row, cols, tile_row, scratch, mesh, viewport, out, stores) };
         return;
     }
-    resolve_row_generic(row, cols, tile_row, scratch, weights, out, stores);
+    resolve_row_generic(row, cols, tile_row, scratch, mesh, viewport, out, stores);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -49,11 +54,12 @@ fn resolve_row_avx2(
     cols: (i64, i64),
     tile_row: usize,
     scratch: &TileScratch,
-    weights: &[WeightPlanes],
+    mesh: &ClipMesh,
+    viewport: &Viewport,
     out: GBufferRow<'_>,
     stores: Stores,
 ) {
-    resolve_row_generic(row, cols, tile_row, scratch, weights, out, stores);
+    resolve_row_generic(row, cols, tile_row, scratch, mesh, viewport, out, stores);
 }
 
 #[inline(always)]
@@ -62,7 +68,8 @@ fn resolve_row_generic(
     cols: (i64, i64),
     tile_row: usize,
     scratch: &TileScratch,
-    weights: &[WeightPlanes],
+    mesh: &ClipMesh,
+    viewport: &Viewport,
     out: GBufferRow<'_>,
     stores: Stores,
 ) {
@@ -88,10 +95,11 @@ fn resolve_row_generic(
             out.depth[run.clone()].fill(f32::INFINITY);
             out.w[run].fill(f32::INFINITY);
         } else {
-            let planes = &weights[id as usize];
+            // Setup produced coverage for this triangle, so its planes exist (not edge-on).
+            let planes = WeightPlanes::new(viewport, &mesh.corners(id as usize)).map_or([Default::default(); 3], |p| p.q);
             let r = row as f64;
-            let row_parts = planes.q.map(|p| p.row_part(r));
-            out.tri_id[run.clone()].fill(planes.parent as i32);
+            let row_parts = planes.map(|p| p.row_part(r));
+            out.tri_id[run.clone()].fill(id as i32);
             let first_col = (cols.0 + start as i64) as f64;
             for (i, ((bary, w), depth)) in out.bary[run.clone()]
                 .iter_mut()
@@ -100,7 +108,7 @@ fn resolve_row_generic(
                 .enumerate()
             {
                 let c = first_col + i as f64;
-                let q = [0, 1, 2].map(|k| planes.q[k].at(c, row_parts[k]));
+                let q = [0, 1, 2].map(|k| planes[k].at(c, row_parts[k]));
                 let inv = 1.0 / (q[0] + q[1] + q[2]);
                 *bary = q.map(|q| (q * inv) as f32);
                 *w = inv as f32;

@@ -1,12 +1,13 @@
 //! Stage 4, **setup**: everything per triangle that the inner loops need, computed once.
 //!
-//! Takes a parent triangle's clip-space corners and what `clip` kept of it. Produces
-//! - one [`WeightPlanes`] per surviving parent: the screen-space planes of `q_i = b_i / w`
-//!   (paper eq. 16, numerator) from the *unsnapped* corners in f64, so that weights stay within
-//!   a few float32 ulps of a float64 ray cast;
-//! - one [`CoverageTri`] per piece (a fan triangle of the clipped polygon, or the triangle itself):
-//!   snapped corners turned into three integer [`Edge`]s with the fill rule folded in, a pixel
-//!   bounding box, and the depth plane `z/w`.
+//! Takes a parent triangle's clip-space corners and what `clip` kept of it. Computes the
+//! [`WeightPlanes`]: the screen-space planes of `q_i = b_i / w` (paper eq. 16, numerator) from the
+//! *unsnapped* corners in f64, so that weights stay within a few float32 ulps of a float64 ray
+//! cast. Produces one [`CoverageTri`] per piece (a fan triangle of the clipped polygon, or the
+//! triangle itself): snapped corners turned into three integer [`Edge`]s with the fill rule folded
+//! in, a pixel bounding box, and the depth plane `z/w`. The weight planes themselves are not kept:
+//! `resolve` recomputes them for the triangles that win pixels (most triangles of a dense mesh
+//! win none, and 72 bytes a triangle of memory traffic cost more than the arithmetic).
 //!
 //! ## The planes (2D homogeneous form)
 //! With corners `v_i = (x_i, y_i, w_i)` as the columns of `M`, a point of the triangle projecting
@@ -63,11 +64,35 @@ impl Plane {
     }
 }
 
-/// The planes of `q_i = b_i / w` of one parent triangle (module doc).
+/// The planes of `q_i = b_i / w` of one triangle (module doc), and `det M`, whose sign is the
+/// triangle's winding.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WeightPlanes {
     pub q: [Plane; 3],
-    pub parent: u32,
+    pub det: f64,
+}
+
+impl WeightPlanes {
+    /// The planes of the triangle with these clip-space corners, or `None` if it is edge-on
+    /// (`det M == 0`: its plane passes through the eye). Setup, resolve and derivatives all call
+    /// this one function, so they agree bit for bit.
+    #[inline]
+    pub fn new(viewport: &Viewport, corners: &[[f32; 4]; 3]) -> Option<Self> {
+        let v = corners.map(|c| [c[0] as f64, c[1] as f64, c[3] as f64]);
+        let rows = [cross(v[1], v[2]), cross(v[2], v[0]), cross(v[0], v[1])];
+        let det = dot(v[0], rows[0]);
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let t = viewport.pixel_index_to_ndc();
+        let inv = 1.0 / det;
+        let q = rows.map(|r| Plane {
+            a: r[0] * t[0][0] * inv,
+            b: r[1] * t[1][1] * inv,
+            k: (r[0] * t[0][2] + r[1] * t[1][2] + r[2]) * inv,
+        });
+        Some(WeightPlanes { q, det })
+    }
 }
 
 /// One piece to cover: integer edges, bounding box and depth plane.
@@ -78,8 +103,8 @@ pub struct CoverageTri {
     pub bbox: [i32; 4],
     /// `z/w` at pixel indices.
     pub depth: Plane,
-    /// Index of this piece's parent in the [`WeightPlanes`] table.
-    pub weights: u32,
+    /// The triangle this piece belongs to.
+    pub parent: u32,
 }
 
 /// A fan piece of a clipped triangle in continuous pixel coordinates, with the parent barycentrics
@@ -95,8 +120,15 @@ pub struct ClippedPiece {
 #[derive(Debug, Default)]
 pub struct SetupBatch {
     pub coverage: Vec<CoverageTri>,
-    pub weights: Vec<WeightPlanes>,
     pub clipped: Vec<ClippedPiece>,
+}
+
+impl SetupBatch {
+    /// Empties the batch, keeping its memory.
+    pub fn clear(&mut self) {
+        self.coverage.clear();
+        self.clipped.clear();
+    }
 }
 
 /// The per-call constants of setup.
@@ -109,83 +141,83 @@ pub struct SetupContext {
 
 impl SetupContext {
     /// Sets up parent triangle `parent` (its corners, and what clipping kept), appending to `out`.
+    ///
+    /// Pieces are snapped first: in a dense mesh most triangles cover no pixel center and are
+    /// dropped before their planes are computed.
     pub fn setup(&self, parent: u32, corners: &[[f32; 4]; 3], clipped: &Clipped, out: &mut SetupBatch) {
-        let Some(q) = self.weight_planes(corners) else { return };
-        let z = corners.map(|c| c[2] as f64);
-        let depth = Plane::scaled_sum(&q, z);
-        let weights = out.weights.len() as u32;
-        let before = out.coverage.len();
         match clipped {
-            Clipped::Outside => return,
+            Clipped::Outside => {}
             Clipped::Inside => {
-                let px = corners.map(|c| self.viewport.to_pixel(c[0] as f64, c[1] as f64, c[3] as f64));
-                self.push_piece(px, depth, weights, out);
+                let pixel = corners.map(|c| self.viewport.to_pixel(c[0] as f64, c[1] as f64, c[3] as f64));
+                if let Some(piece) = self.snap(pixel) {
+                    if let Some(depth) = self.depth_plane(corners) {
+                        out.coverage.push(piece.with(depth, parent));
+                    }
+                }
             }
             Clipped::Polygon(poly) => {
                 let verts = poly.vertices();
                 let px = |v: &ClipVertex| self.viewport.to_pixel(v.pos[0], v.pos[1], v.pos[3]);
+                let mut depth = None;
                 for i in 1..verts.len() - 1 {
                     let fan = [&verts[0], &verts[i], &verts[i + 1]];
                     let pixel = fan.map(px);
-                    if self.push_piece(pixel, depth, weights, out) {
-                        out.clipped.push(ClippedPiece { parent, pixel, bary: fan.map(|v| v.bary) });
-                    }
+                    let Some(piece) = self.snap(pixel) else { continue };
+                    let Some(depth) = *depth.get_or_insert_with(|| self.depth_plane(corners)) else { return };
+                    out.coverage.push(piece.with(depth, parent));
+                    out.clipped.push(ClippedPiece { parent, pixel, bary: fan.map(|v| v.bary) });
                 }
             }
         }
-        if out.coverage.len() > before {
-            out.weights.push(WeightPlanes { q, parent });
-        }
     }
 
-    /// The planes of `q_i` (module doc), or `None` if the triangle is culled or edge-on.
-    fn weight_planes(&self, corners: &[[f32; 4]; 3]) -> Option<[Plane; 3]> {
-        let v = corners.map(|c| [c[0] as f64, c[1] as f64, c[3] as f64]);
-        let rows = [cross(v[1], v[2]), cross(v[2], v[0]), cross(v[0], v[1])];
-        let det = dot(v[0], rows[0]);
+    /// The `z/w` plane of a triangle, or `None` if it is culled or edge-on.
+    fn depth_plane(&self, corners: &[[f32; 4]; 3]) -> Option<Plane> {
+        let planes = WeightPlanes::new(&self.viewport, corners)?;
         let culled = match self.cull {
             CullMode::None => false,
-            CullMode::Back => det < 0.0,
-            CullMode::Front => det > 0.0,
+            CullMode::Back => planes.det < 0.0,
+            CullMode::Front => planes.det > 0.0,
         };
-        if culled || det == 0.0 || !det.is_finite() {
-            return None;
-        }
-        let t = self.viewport.pixel_index_to_ndc();
-        Some(rows.map(|r| Plane {
-            a: r[0] * t[0][0] / det,
-            b: r[1] * t[1][1] / det,
-            k: (r[0] * t[0][2] + r[1] * t[1][2] + r[2]) / det,
-        }))
+        (!culled).then(|| Plane::scaled_sum(&planes.q, corners.map(|c| c[2] as f64)))
     }
 
-    /// Snaps one piece and appends its coverage; returns whether it can cover any pixel.
-    fn push_piece(&self, pixel: [[f64; 2]; 3], depth: Plane, weights: u32, out: &mut SetupBatch) -> bool {
+    /// Snaps one piece; `None` if it can cover no pixel center.
+    fn snap(&self, pixel: [[f64; 2]; 3]) -> Option<SnappedPiece> {
         let mut s = pixel.map(|p| [snap(p[0]), snap(p[1])]);
-        let area2 = (s[1][0] - s[0][0]) * (s[2][1] - s[0][1]) - (s[2][0] - s[0][0]) * (s[1][1] - s[0][1]);
-        if area2 == 0 {
-            return false;
-        }
-        if area2 > 0 {
-            s.swap(1, 2);
-        }
         let (w, h) = (self.res.width() as i64, self.res.height() as i64);
-        let min = |k: usize| s.iter().map(|p| p[k]).min().unwrap();
-        let max = |k: usize| s.iter().map(|p| p[k]).max().unwrap();
+        let min = |k: usize| s[0][k].min(s[1][k]).min(s[2][k]);
+        let max = |k: usize| s[0][k].max(s[1][k]).max(s[2][k]);
         let c0 = first_center_at_or_after(min(0)).max(0);
         let c1 = last_center_at_or_before(max(0)).min(w - 1);
         let r0 = first_center_at_or_after(min(1)).max(0);
         let r1 = last_center_at_or_before(max(1)).min(h - 1);
         if c0 > c1 || r0 > r1 {
-            return false;
+            return None;
         }
-        out.coverage.push(CoverageTri {
+        let area2 = (s[1][0] - s[0][0]) * (s[2][1] - s[0][1]) - (s[2][0] - s[0][0]) * (s[1][1] - s[0][1]);
+        if area2 == 0 {
+            return None;
+        }
+        if area2 > 0 {
+            s.swap(1, 2);
+        }
+        Some(SnappedPiece {
             edges: [Edge::new(s[0], s[1]), Edge::new(s[1], s[2]), Edge::new(s[2], s[0])],
             bbox: [r0 as i32, r1 as i32, c0 as i32, c1 as i32],
-            depth,
-            weights,
-        });
-        true
+        })
+    }
+}
+
+/// A piece's coverage before its depth plane is known.
+struct SnappedPiece {
+    edges: [Edge; 3],
+    bbox: [i32; 4],
+}
+
+impl SnappedPiece {
+    fn with(self, depth: Plane, parent: u32) -> CoverageTri {
+        CoverageTri { edges: self.edges, bbox: self.bbox, depth, parent }
     }
 }
 

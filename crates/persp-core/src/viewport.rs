@@ -20,7 +20,8 @@ impl Viewport {
 
     /// Continuous pixel coordinates (x right, y down) of a clip-space point with `w > 0`.
     pub fn to_pixel(&self, x: f64, y: f64, w: f64) -> [f64; 2] {
-        [(x / w + 1.0) * 0.5 * self.width, (1.0 - y / w) * 0.5 * self.height]
+        let inv_w = 1.0 / w;
+        [(x * inv_w + 1.0) * 0.5 * self.width, (1.0 - y * inv_w) * 0.5 * self.height]
     }
 
     /// The affine map from pixel indices `(c, r, 1)` to NDC `(x, y, 1)` at pixel centers, as a

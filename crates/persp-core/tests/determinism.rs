@@ -31,7 +31,8 @@ fn identical_bytes_for_every_thread_count_and_both_builds() {
             let mut reused = got.clone();
             reused.tri_id.fill(12345);
             reused.depth.fill(-7.0);
-            reused.triangles = rasterize_into(&mesh, res, &opts, reused.gbuffer_mut()).unwrap();
+            let (out, triangles) = reused.split_mut();
+            rasterize_into(&mesh, res, &opts, out, triangles).unwrap();
             assert!(bytes(&reused) == want, "{threads} threads, simd {simd}, reused buffers: output differs");
             assert_eq!(reused.triangles, reference.triangles);
         }

@@ -71,7 +71,8 @@ fn interpolate_checks_its_arguments() {
 fn output_buffers_of_the_wrong_size_are_refused() {
     let mesh = ClipMesh::new(&TRI, &[[0u32, 1, 2]]).unwrap();
     let mut frags = rasterize(&mesh, Resolution::new(8, 8).unwrap(), &RasterOptions::default()).unwrap();
-    let m = message(rasterize_into(&mesh, Resolution::new(8, 9).unwrap(), &RasterOptions::default(), frags.gbuffer_mut()));
+    let (out, triangles) = frags.split_mut();
+    let m = message(rasterize_into(&mesh, Resolution::new(8, 9).unwrap(), &RasterOptions::default(), out, triangles));
     assert!(m.contains("tri_id") && m.contains("72 pixels"), "{m}");
 }
 

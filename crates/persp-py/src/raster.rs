@@ -107,9 +107,11 @@ pub fn rasterize<'py>(
                     depth: depth.as_slice_mut().map_err(contiguous)?,
                     w: w.as_slice_mut().map_err(contiguous)?,
                 };
-                let triangles = py.detach(|| persp_core::rasterize_into(&mesh, res, &opts, gbuf)).map_err(to_py)?;
+                let mut triangles = std::mem::replace(&mut target.triangles, TriangleData::empty(res));
+                let result = py.detach(|| persp_core::rasterize_into(&mesh, res, &opts, gbuf, &mut triangles));
                 drop((tri_id, bary, depth, w));
                 target.triangles = triangles;
+                result.map_err(to_py)?;
             }
             Ok(out.unbind())
         }

@@ -10,7 +10,7 @@ use crate::error::Result;
 use crate::fragments::{TriangleData, Fragments, GBufferMut};
 use crate::input::{ClipMesh, CullMode, Resolution};
 use crate::raster::{TileScratch, raster_tile};
-use crate::resolve::{GBufferRow, resolve_row};
+use crate::resolve::{GBufferRow, PlaneCache, resolve_row};
 use crate::setup::{ClippedPiece, SetupBatch, SetupContext};
 use crate::store::{self, Stores};
 use crate::threads;
@@ -171,7 +171,7 @@ fn raster_and_resolve(
         .zip(out.depth.par_chunks_mut(band))
         .zip(out.w.par_chunks_mut(band))
         .enumerate()
-        .for_each_init(TileScratch::default, |scratch, (tile_row, (((tri_id, bary), depth), w))| {
+        .for_each_init(<(TileScratch, PlaneCache)>::default, |(scratch, cache), (tile_row, (((tri_id, bary), depth), w))| {
             for tile_col in 0..grid.cols {
                 let (rows, cols) = grid.tile_rect(tile_row, tile_col);
                 raster_tile(rows, cols, bins.bin(tile_row, tile_col), batches, scratch, simd);
@@ -184,7 +184,7 @@ fn raster_and_resolve(
                         depth: &mut depth[span.clone()],
                         w: &mut w[span],
                     };
-                    resolve_row(row, cols, local, scratch, mesh, viewport, row_out, simd, stores);
+                    resolve_row(row, cols, local, scratch, cache, mesh, viewport, row_out, simd, stores);
                 }
             }
             store::fence();

@@ -13,7 +13,7 @@
 use crate::binning::TILE_W;
 use crate::raster::{EMPTY, TileScratch};
 use crate::input::ClipMesh;
-use crate::setup::WeightPlanes;
+use crate::setup::{Plane, WeightPlanes};
 use crate::viewport::Viewport;
 use crate::store::Stores;
 
@@ -32,6 +32,7 @@ pub fn resolve_row(
     cols: (i64, i64),
     tile_row: usize,
     scratch: &TileScratch,
+    cache: &mut PlaneCache,
     mesh: &ClipMesh,
     viewport: &Viewport,
     out: GBufferRow<'_>,
@@ -41,10 +42,10 @@ pub fn resolve_row(
     #[cfg(target_arch = "x86_64")]
     if simd && crate::simd::avx2_available() {
         // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        unsafe { resolve_row_avx2(row, cols, tile_row, scratch, mesh, viewport, out, stores) };
+        unsafe { resolve_row_avx2(row, cols, tile_row, scratch, cache, mesh, viewport, out, stores) };
         return;
     }
-    resolve_row_generic(row, cols, tile_row, scratch, mesh, viewport, out, stores);
+    resolve_row_generic(row, cols, tile_row, scratch, cache, mesh, viewport, out, stores);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -54,12 +55,13 @@ fn resolve_row_avx2(
     cols: (i64, i64),
     tile_row: usize,
     scratch: &TileScratch,
+    cache: &mut PlaneCache,
     mesh: &ClipMesh,
     viewport: &Viewport,
     out: GBufferRow<'_>,
     stores: Stores,
 ) {
-    resolve_row_generic(row, cols, tile_row, scratch, mesh, viewport, out, stores);
+    resolve_row_generic(row, cols, tile_row, scratch, cache, mesh, viewport, out, stores);
 }
 
 #[inline(always)]
@@ -68,6 +70,7 @@ fn resolve_row_generic(
     cols: (i64, i64),
     tile_row: usize,
     scratch: &TileScratch,
+    cache: &mut PlaneCache,
     mesh: &ClipMesh,
     viewport: &Viewport,
     out: GBufferRow<'_>,
@@ -95,8 +98,7 @@ fn resolve_row_generic(
             out.depth[run.clone()].fill(f32::INFINITY);
             out.w[run].fill(f32::INFINITY);
         } else {
-            // Setup produced coverage for this triangle, so its planes exist (not edge-on).
-            let planes = WeightPlanes::new(viewport, &mesh.corners(id as usize)).map_or([Default::default(); 3], |p| p.q);
+            let planes = cache.get(id, mesh, viewport);
             let r = row as f64;
             let row_parts = planes.map(|p| p.row_part(r));
             out.tri_id[run.clone()].fill(id as i32);
@@ -121,6 +123,36 @@ fn resolve_row_generic(
     stores.copy(image.bary, &stage.bary[..n]);
     stores.copy(image.depth, &stage.depth[..n]);
     stores.copy(image.w, &stage.w[..n]);
+}
+
+/// The weight planes of recently seen triangles, so that a small triangle spanning several rows
+/// (or tiles) is set up once per worker rather than once per run. Entries are pure functions of
+/// the triangle, so hits and misses give the same bytes.
+pub struct PlaneCache {
+    keys: Box<[u32; PLANE_CACHE]>,
+    planes: Box<[[Plane; 3]; PLANE_CACHE]>,
+}
+
+/// Entries of a [`PlaneCache`] (direct-mapped by triangle index): 36 KiB.
+const PLANE_CACHE: usize = 512;
+
+impl Default for PlaneCache {
+    fn default() -> Self {
+        PlaneCache { keys: Box::new([EMPTY; PLANE_CACHE]), planes: Box::new([[Plane::default(); 3]; PLANE_CACHE]) }
+    }
+}
+
+impl PlaneCache {
+    #[inline]
+    fn get(&mut self, id: u32, mesh: &ClipMesh, viewport: &Viewport) -> [Plane; 3] {
+        let slot = id as usize % PLANE_CACHE;
+        if self.keys[slot] != id {
+            // Setup produced coverage for this triangle, so its planes exist (it is not edge-on).
+            self.planes[slot] = WeightPlanes::new(viewport, &mesh.corners(id as usize)).map_or([Plane::default(); 3], |p| p.q);
+            self.keys[slot] = id;
+        }
+        self.planes[slot]
+    }
 }
 
 /// One tile row of output, resolved before it is streamed to the image.

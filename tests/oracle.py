@@ -26,6 +26,8 @@ import numpy as np
 EMPTY = -1
 PROBE_PX = 0.01  # distance of the "away from edges" probes, in pixels
 GAP = 1e-5  # smallest depth gap to the second hit for a pixel to count as unambiguous
+DEGENERATE = 1e-12  # relative det[x; y; w] at or below which a triangle's image is a segment
+NEARLY_DEGENERATE = 1e-7  # ... below which its edge functions are too noisy to trust: all near an edge
 
 
 @dataclass
@@ -88,13 +90,22 @@ def _edge_functions(V: np.ndarray, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
          r1[:, 0] * r2[:, 1] - r1[:, 1] * r2[:, 0]], axis=1)
 
 
-def _triangles(pos, tri, cull):
-    """(index, float64 corners) of the triangles that survive culling, in index order."""
+def _degeneracy(V: np.ndarray) -> float:
+    """|det[x; y; w]| relative to the product of the rows' norms: 0 when the triangle's image is a
+    segment or a point (its plane contains the eye, or its corners are collinear)."""
+    m = V[:, [0, 1, 3]].T
+    scale = np.prod(np.linalg.norm(m, axis=1))
+    return abs(np.linalg.det(m)) / scale if scale > 0 else 0.0
+
+
+def _triangles(pos, tri, cull, degenerate=DEGENERATE):
+    """(index, float64 corners) of the triangles that survive culling and whose image is not
+    degenerate (relative det[x; y; w] <= `degenerate`: cover nothing), in index order."""
     pos = np.asarray(pos, dtype=np.float32).astype(np.float64)
     tri = np.asarray(tri, dtype=np.int64).reshape(-1, 3)
     for t, corners_idx in enumerate(tri):
         V = pos[corners_idx]  # (3, 4)
-        if _keep(front_facing(V), cull):
+        if _keep(front_facing(V), cull) and _degeneracy(V) > degenerate:
             yield t, V
 
 
@@ -117,9 +128,9 @@ def cast(pos, tri, X, Y, cull: str = "none") -> Cast:
         c = _edge_functions(V, X[sel], Y[sel])
         den = c.sum(axis=1)
         ok = den != 0
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             mu = c / den[:, None]
-        P = mu @ V
+            P = mu @ V
         pz, pw = P[:, 2], P[:, 3]
         inside = ok & np.all(mu >= 0, axis=1) & (pw > 0) & (-pw <= pz) & (pz <= pw)
         idx = sel[inside]
@@ -156,9 +167,12 @@ def near_visible_edge(pos, tri, X, Y, depth, pixel, cull: str = "none") -> np.nd
     depth = np.asarray(depth, dtype=np.float64).ravel()
     out = np.zeros(X.size, bool)
     slack = 4.0 * PROBE_PX / min(pixel)
-    for _, V in _triangles(pos, tri, cull):
+    for _, V in _triangles(pos, tri, cull, degenerate=-1.0):
         sel = _candidates(V, X, Y, slack)
         if sel.size == 0:
+            continue
+        if _degeneracy(V) <= NEARLY_DEGENERATE:
+            out[sel] = True
             continue
         c = _edge_functions(V, X[sel], Y[sel])
         x, y, z, w = V.T

@@ -213,6 +213,29 @@ def test_small_triangles_far_from_the_origin_at_4096(record_error):
     assert np.all(frags.tri_id[:r0] == -1) and np.all(frags.tri_id[:, :c0] == -1)
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "BUG: a ground plane y = -1 out to 1e6 (far plane 1e9), seen from height 1 at 999 x 999: the "
+    "horizon row (499, center exactly at NDC y = 0) is covered because the plane's far edge, 0.0009 px "
+    "below it, snaps onto the center; the weights there are bary [-inf, -inf, inf], w = inf "
+    "(see test_properties.py BUG_HORIZON)"))
+def test_ground_plane_to_the_horizon(record_error):
+    matrix = oracle.perspective_matrix(60.0, 1.0, 0.1, 1e9)
+    d = 1e6
+    cam = np.array([[-d, -1, -1.0], [d, -1, -1.0], [d, -1, -d], [-d, -1, -d]])
+    pos = oracle.to_clip(cam, matrix)
+    tri = np.array([[0, 1, 2], [0, 2, 3]])
+    res = (999, 999)
+    frags = persp.rasterize(pos, tri, res)
+    hit = frags.tri_id >= 0
+    assert np.all(np.isfinite(frags.w[hit])), f"{(~np.isfinite(frags.w[hit])).sum()} covered pixels with w = inf"
+    assert np.all(np.isfinite(frags.bary[hit])) and np.all(np.abs(frags.bary[hit]) <= 1 + 1e-3)
+    window = (480, 520, 0, 999)  # the rows around the horizon
+    image = oracle.render(pos, tri, res, window=window)
+    sl = (slice(480, 520), slice(0, 999))
+    check("ground plane to the horizon", frags.tri_id[sl], frags.bary[sl], frags.depth[sl], frags.w[sl], image,
+          record_error, min_clear=0.8)
+
+
 # --- interpolate -----------------------------------------------------------------------------
 
 

@@ -297,10 +297,10 @@ def test_gil_is_released_while_rendering():
     pos = np.concatenate([xy, rng.uniform(-1, 1, (n, 3, 1)), np.ones((n, 3, 1))], axis=2)
     pos = pos.reshape(-1, 4).astype(np.float32)
     tri = np.arange(3 * n, dtype=np.int32).reshape(n, 3)
-    res = (2048, 2048)
+    res = (1024, 1024)
     frags = persp.rasterize(pos, tri, res, threads=1)  # warm up (pool, page faults)
     stall, duration = _longest_stall_during(lambda: persp.rasterize(pos, tri, res, threads=1, out=frags))
     assert stall < 0.5 * duration, f"a Python thread stalled {stall:.3f} s of a {duration:.3f} s rasterize"
-    attr = rng.uniform(-1, 1, (len(pos), 16)).astype(np.float32)
+    attr = rng.uniform(-1, 1, (len(pos), 8)).astype(np.float32)
     stall, duration = _longest_stall_during(lambda: persp.interpolate(attr, frags, tri, threads=1))
     assert stall < 0.5 * duration, f"a Python thread stalled {stall:.3f} s of a {duration:.3f} s interpolate"

@@ -213,6 +213,26 @@ def test_small_triangles_far_from_the_origin_at_4096(record_error):
     assert np.all(frags.tri_id[:r0] == -1) and np.all(frags.tri_id[:, :c0] == -1)
 
 
+def test_exact_depth_ties_go_to_the_lower_index():
+    """Two overlapping triangles of constant depth z/w = 0.5 (exact in float32): the overlap goes
+    to whichever has the lower index, in either order, for every thread count."""
+    big = [[-1, -1, 0.5, 1], [3, -1, 0.5, 1], [-1, 3, 0.5, 1]]
+    small = [[-0.5, -0.5, 1.0, 2], [1.0, -0.5, 1.0, 2], [-0.5, 1.0, 1.0, 2]]
+    pos = np.array(big + small, np.float32)
+    res = (40, 40)
+    inside_small = oracle.render(pos[3:], [[0, 1, 2]], res)
+    core = inside_small.clear & (inside_small.tri_id == 0)
+    assert core.sum() > 50
+    for threads in (1, 2):
+        first = persp.rasterize(pos, [[0, 1, 2], [3, 4, 5]], res, threads=threads)
+        assert np.all(first.tri_id == 0) and np.all(first.depth == 0.5)
+        second = persp.rasterize(pos, [[3, 4, 5], [0, 1, 2]], res, threads=threads)
+        assert np.all(second.tri_id[core] == 0) and np.all(second.tri_id[~core & (inside_small.tri_id < 0)] == 1)
+        # a duplicate of the same triangle never wins
+        dup = persp.rasterize(pos, [[0, 1, 2], [0, 1, 2], [1, 2, 0]], res, threads=threads)
+        assert np.all(dup.tri_id == 0)
+
+
 @pytest.mark.xfail(strict=True, reason=(
     "BUG: a ground plane y = -1 out to 1e6 (far plane 1e9), seen from height 1 at 999 x 999: the "
     "horizon row (499, center exactly at NDC y = 0) is covered because the plane's far edge, 0.0009 px "

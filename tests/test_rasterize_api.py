@@ -100,6 +100,12 @@ def test_interpolate_default_mode_is_perspective():
 # --- array-likes -----------------------------------------------------------------------------
 
 
+def _read_only(a):
+    a = a.copy()
+    a.flags.writeable = False
+    return a
+
+
 def test_array_likes_give_the_same_bytes():
     pos, tri = scene(60)
     ref = persp.rasterize(pos, tri, (H, W))
@@ -113,6 +119,9 @@ def test_array_likes_give_the_same_bytes():
         "non-contiguous": (np.repeat(pos, 2, axis=0)[::2], np.repeat(tri, 2, axis=1)[:, ::2]),
         "transposed views": (np.ascontiguousarray(pos.T).T, np.ascontiguousarray(tri.T).T),
         "tuples": (tuple(map(tuple, pos.tolist())), tuple(map(tuple, tri.tolist()))),
+        "big-endian": (pos.astype(">f4"), tri.astype(">i4")),
+        "big-endian 8 bytes": (pos.astype(">f8"), tri.astype(">i8")),
+        "read-only": (_read_only(pos), _read_only(tri)),
     }
     for name, (p, t) in variants.items():
         if name == "non-contiguous":

@@ -233,11 +233,6 @@ def test_exact_depth_ties_go_to_the_lower_index():
         assert np.all(dup.tri_id == 0)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: a ground plane y = -1 out to 1e6 (far plane 1e9), seen from height 1 at 999 x 999: the "
-    "horizon row (499, center exactly at NDC y = 0) is covered because the plane's far edge, 0.0009 px "
-    "below it, snaps onto the center; the weights there are bary [-inf, -inf, inf], w = inf "
-    "(see test_properties.py BUG_HORIZON)"))
 def test_ground_plane_to_the_horizon(record_error):
     matrix = oracle.perspective_matrix(60.0, 1.0, 0.1, 1e9)
     d = 1e6

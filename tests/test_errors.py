@@ -59,10 +59,7 @@ CASES = [
     Case("uint64-index-huge", "persp.rasterize(pos, np.array([[0, 1, 2**64 - 1]], np.uint64), (8, 8))", IndexError,
          (r"\btri\b",)),
     Case("float-index-huge", "persp.rasterize(pos, np.array([[0, 1, 1e30]]), (8, 8))", IndexError,
-         (r"triangle 0\b", r"1e\+?30|out of range|too large"),
-         bug="a float index of 1e30 is reported as vertex -9223372036854775808 (numpy cast overflow in "
-             "_convert.index_rows, with a RuntimeWarning): "
-             "persp.rasterize(pos, np.array([[0, 1, 1e30]]), (8, 8))"),
+         (r"triangle 0\b", r"1e\+?30|out of range|too large")),
     # --- shapes: which argument, what was expected ---
     Case("pos-N3", "persp.rasterize(pos[:, :3], tri, (8, 8))", ValueError, (r"\bpos\b", r"\(N, 4\)", r"\(4, 3\)")),
     Case("pos-3d", "persp.rasterize(pos[None], tri, (8, 8))", ValueError, (r"\bpos\b", r"\(1, 4, 4\)")),
@@ -105,15 +102,11 @@ CASES = [
     Case("threads-negative", "persp.interpolate(attr, frags, tri, threads=-2)", ValueError, (r"\bthreads\b",)),
     Case("threads-too-many", "persp.rasterize(pos, tri, (8, 8), threads=5000)", ValueError, (r"\bthreads\b",)),
     Case("threads-float", "persp.rasterize(pos, tri, (8, 8), threads=2.0)", TypeError, (r"\bthreads\b",)),
-    Case("threads-2**70", "persp.rasterize(pos, tri, (8, 8), threads=2**70)", ValueError, (r"\bthreads\b",),
-         bug="threads=2**70 raises OverflowError('int too big to convert') without naming threads: "
-             "persp.rasterize(pos, tri, (8, 8), threads=2**70)"),
+    Case("threads-2**70", "persp.rasterize(pos, tri, (8, 8), threads=2**70)", ValueError, (r"\bthreads\b",)),
     # --- interpolate ---
     Case("interp-tri-short", "persp.interpolate(attr, frags, tri[:1])", ValueError, (r"\btri\b", r"\b2\b", r"\b1\b")),
     Case("interp-tri-long", "persp.interpolate(attr, frags, np.vstack([tri, tri]))", ValueError, (r"\btri\b", r"\b4\b")),
-    Case("interp-attr-rows", "persp.interpolate(attr[:3], frags, tri)", IndexError, (r"\battr\b", r"\b3\b"),
-         bug="attr with too few rows is reported as 'tri: triangle 1 refers to vertex 3, but there are 3 "
-             "vertices', never naming attr: persp.interpolate(np.ones((3, 2)), frags, tri) with tri using vertex 3"),
+    Case("interp-attr-rows", "persp.interpolate(attr[:3], frags, tri)", IndexError, (r"\battr\b", r"\b3\b")),
     Case("interp-attr-rows-type", "persp.interpolate(attr[:3], frags, tri)", IndexError, (r"triangle 1\b",)),
     Case("interp-attr-3d", "persp.interpolate(attr[None], frags, tri)", ValueError, (r"\battr\b",)),
     Case("interp-attr-no-channels", "persp.interpolate(np.ones((4, 0)), frags, tri)", ValueError, (r"\battr\b",)),
@@ -124,24 +117,15 @@ CASES = [
     Case("interp-tampered-tri_id", "frags.tri_id[3, 4] = 9; persp.interpolate(attr, frags, tri)", IndexError,
          (r"frags\.tri_id", r"\b9\b")),
     Case("interp-tampered-tri_id-words", "frags.tri_id[3, 4] = 9; persp.interpolate(attr, frags, tri)", IndexError,
-         (r"triangle 9\b|\b9\b.*triangles",),
-         bug="a tampered frags.tri_id is reported as 'pixel 28 refers to vertex 9, but there are 2 vertices' (it is "
-             "a triangle id, and there are 2 triangles): frags.tri_id[3, 4] = 9; persp.interpolate(attr, frags, tri)"),
+         (r"triangle 9\b|\b9\b.*triangles",)),
     Case("interp-huge-output", "f = persp.rasterize(pos, tri, (1024, 1024)); "
          "persp.interpolate(np.zeros((4, 2**20), np.float32), f, tri)", MemoryError, (),
-         bug="an interpolate output too large to allocate (1024 x 1024 x 2**20 float32 = 4 TiB) aborts the "
-             "interpreter ('memory allocation of 4398046511104 bytes failed', SIGABRT) instead of raising "
-             "MemoryError/ValueError: f = persp.rasterize(pos, tri, (1024, 1024)); "
-             "persp.interpolate(np.zeros((4, 2**20), np.float32), f, tri)",
          crashes=True),
     # --- out= ---
     Case("out-size", "persp.rasterize(pos, tri, (8, 9), out=frags)", ValueError, (r"\bout\b", r"\(8, 9\)", r"\(8, 8\)")),
     Case("out-type", "persp.rasterize(pos, tri, (8, 8), out=np.zeros((8, 8)))", TypeError, (r"\bout\b", "Fragments")),
     Case("out-readonly", "frags.tri_id.flags.writeable = False; persp.rasterize(pos, tri, (8, 8), out=frags)", ValueError,
-         (r"\bout\b|tri_id",),
-         bug="out= whose array was made read-only panics across the FFI boundary (pyo3 PanicException "
-             "'called Result::unwrap() on an Err value: NotWriteable', from readwrite() in raster.rs): "
-             "frags.tri_id.flags.writeable = False; persp.rasterize(pos, tri, (8, 8), out=frags)"),
+         (r"\bout\b|tri_id",)),
 ]
 
 

@@ -40,32 +40,11 @@ def soups(draw, max_triangles=24):
     return pos, tri
 
 
-BUG_HORIZON = (
-    "a pixel center covered only because of vertex snapping can lie beyond the horizon of the "
-    "triangle's plane (or next to it); the unsnapped weight planes then give 1/w <= 0 there: w = inf, "
-    "bary = +-inf/NaN (or ~1e10), depth 0. Minimal: e = -1/512; pos = [[e, e, e, 0], [e, e, e, 1], "
-    "[1, e, e, 1]]; persp.rasterize(pos, [[0, 1, 2]], (1, 1)) -> tri_id 0, bary [-inf, inf, nan], w inf. "
-    "Realistic: a ground plane y = -1 out to 1e6 at 999 x 999 (test_accuracy.py::"
-    "test_ground_plane_to_the_horizon). When fixed, also drop the `horizon_bug` exclusions in this file."
-)
-
-
-def horizon_bug(frags):
-    """Covered pixels showing BUG_HORIZON (non-finite or absurd weights); excluded from the
-    property checks below so that they test everything else, and pinned by the xfail tests."""
-    hit = frags.tri_id >= 0
-    b = frags.bary.astype(np.float64)
-    with np.errstate(invalid="ignore"):
-        sane = np.isfinite(frags.w) & np.all(np.isfinite(b), axis=-1) & np.all(np.abs(b) <= 2, axis=-1)
-    return hit & ~sane
-
-
 def _coverage_consistent(frags, n_tri):
-    known = horizon_bug(frags)
     empty = frags.tri_id == -1
     assert np.all((frags.tri_id >= -1) & (frags.tri_id < n_tri))
-    assert np.array_equal(empty[~known], np.isinf(frags.depth)[~known])
-    assert np.array_equal(empty[~known], np.isinf(frags.w)[~known])
+    assert np.array_equal(empty, np.isinf(frags.depth))
+    assert np.array_equal(empty, np.isinf(frags.w))
     assert np.array_equal(empty, np.all(frags.bary == 0, axis=-1))
     assert np.all(np.isposinf(frags.depth[empty])) and np.all(np.isposinf(frags.w[empty]))
 
@@ -85,7 +64,7 @@ def test_covered_pixels_have_valid_weights_depth_and_w(soup, resolution, cull):
     the exact triangle, where the exact weights are slightly negative, by design)."""
     pos, tri = soup
     frags = persp.rasterize(pos, tri, resolution, cull)
-    hit = (frags.tri_id >= 0) & ~horizon_bug(frags)
+    hit = frags.tri_id >= 0
     b = frags.bary[hit].astype(np.float64)
     assert np.all(np.abs(b.sum(axis=-1) - 1) <= 1e-5)
     assert np.all(np.isfinite(frags.depth[hit])) and np.all(np.abs(frags.depth[hit]) <= 1 + 1e-6)
@@ -94,8 +73,9 @@ def test_covered_pixels_have_valid_weights_depth_and_w(soup, resolution, cull):
     assert np.all(frags.bary[clear] >= -1e-5)
 
 
-@pytest.mark.xfail(strict=True, reason=f"BUG: {BUG_HORIZON}")
 def test_covered_pixels_beyond_the_horizon_have_finite_weights():
+    """A center covered only because snapping moved an edge past its plane's horizon (1/w <= 0
+    there) reads as empty rather than giving non-finite weights."""
     e = -1.0 / 512
     pos = np.array([[e, e, e, 0.0], [e, e, e, 1.0], [1.0, e, e, 1.0]], np.float32)
     frags = persp.rasterize(pos, [[0, 1, 2]], (1, 1))

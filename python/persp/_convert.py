@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from ._persp import MAX_THREADS as _MAX_THREADS
+
 
 def _asarray(value: Any, name: str) -> np.ndarray:
     try:
@@ -47,6 +49,9 @@ def index_rows(value: Any, name: str, columns: int) -> np.ndarray:
     if arr.dtype.kind == "f":
         if not np.all(np.isfinite(arr)) or np.any(arr != np.round(arr)):
             raise TypeError(f"{name}: expected integer indices, got fractional values (dtype {arr.dtype})")
+        if arr.size and np.abs(arr).max() >= 2.0**62:
+            row = int(np.abs(arr).argmax()) // columns
+            raise IndexError(f"{name}: triangle {row} refers to vertex {arr.flat[np.abs(arr).argmax()]:g}, which is out of range")
         arr = arr.astype(np.int64)
     if arr.dtype == np.int32:
         return np.ascontiguousarray(arr)
@@ -77,9 +82,10 @@ def threads(value: Any) -> int | None:
         return None
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise TypeError(f"threads: expected a positive integer or None, got {value!r}")
-    if value < 1:
-        raise ValueError(f"threads: expected a positive integer, got {value}")
+    if not 1 <= value <= _MAX_THREADS:
+        raise ValueError(f"threads: expected between 1 and {_MAX_THREADS}, got {value}")
     return int(value)
+
 
 
 def choice(value: Any, name: str, options: tuple[str, ...]) -> str:

@@ -6,6 +6,7 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+MAX_THREADS: int
 
 class Fragments:
     """The per-pixel output of `persp.rasterize`."""

@@ -12,7 +12,7 @@ use crate::setup::{CoverageTri, SetupBatch};
 
 /// Tile width in pixels: a row of a tile is 256 bytes of depth, four cache lines.
 pub const TILE_W: usize = 64;
-/// Tile height in pixels; the tile's scratch (f64 depth + u32 id) is 24 KiB, within L1/L2.
+/// Tile height in pixels; the tile's scratch (f32 depth + u32 id) is 16 KiB, within L1.
 pub const TILE_H: usize = 32;
 
 /// Triangles per setup batch, the unit of parallel setup work. Batches stay separate (no copy

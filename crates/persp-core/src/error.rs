@@ -23,21 +23,32 @@ pub enum Error {
         index: usize,
         value: String,
     },
-    /// A vertex index points outside the vertex array.
-    #[error("{arg}: {what} {element} refers to vertex {index}, but there are {count} vertices (valid: 0..{count})")]
+    /// An index points outside the array it indexes (a vertex index, a triangle id).
+    #[error("{arg}: {what} {element} refers to {target} {index}, but there are {count} {} (valid: 0..{count})", plural(target))]
     IndexOutOfRange {
         arg: &'static str,
         what: &'static str,
         element: usize,
+        target: &'static str,
         index: i64,
         count: usize,
     },
+    /// An output that cannot be allocated.
+    #[error("{arg}: the output needs {bytes} bytes, which cannot be allocated")]
+    OutOfMemory { arg: &'static str, bytes: u128 },
     /// A size is zero, negative or larger than the documented limits (`limits`).
     #[error("{arg}: {msg}")]
     Limit { arg: &'static str, msg: String },
     /// Any other argument whose value is unusable (an unknown mode name, say).
     #[error("{arg}: {msg}")]
     Argument { arg: &'static str, msg: String },
+}
+
+fn plural(noun: &str) -> String {
+    match noun {
+        "vertex" => "vertices".into(),
+        other => format!("{other}s"),
+    }
 }
 
 /// Which kind of mistake an [`Error`] is, for mapping to a host language's exception types.
@@ -47,6 +58,8 @@ pub enum ErrorKind {
     Value,
     /// An index out of range (Python `IndexError`).
     Index,
+    /// An output too large to allocate (Python `MemoryError`).
+    Memory,
 }
 
 impl Error {
@@ -54,6 +67,7 @@ impl Error {
     pub fn kind(&self) -> ErrorKind {
         match self {
             Error::IndexOutOfRange { .. } => ErrorKind::Index,
+            Error::OutOfMemory { .. } => ErrorKind::Memory,
             _ => ErrorKind::Value,
         }
     }

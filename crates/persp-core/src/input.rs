@@ -134,7 +134,7 @@ pub fn validate_indices<I: VertexIndex, const K: usize>(
             for (slot, &index) in out.iter_mut().zip(prim) {
                 let index = index.to_i64();
                 if index < 0 || index as u64 >= vertex_count as u64 {
-                    return Err(Error::IndexOutOfRange { arg, what, element, index, count: vertex_count });
+                    return Err(Error::IndexOutOfRange { arg, what, element, target: "vertex", index, count: vertex_count });
                 }
                 *slot = index as u32;
             }

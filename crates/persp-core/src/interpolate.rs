@@ -94,7 +94,8 @@ pub fn interpolate<I: VertexIndex>(
     mode: InterpMode,
     threads: Option<usize>,
 ) -> Result<Vec<f32>> {
-    let tri = validate_indices("tri", "triangle", tri, attr.vertices())?;
+    // Indices beyond `attr`'s rows: `attr` is what is short (the same `tri` was rasterized).
+    let tri = validate_indices("attr", "triangle", tri, attr.vertices())?;
     let triangles = frags.triangles.count();
     if tri.len() != triangles {
         return Err(Error::Shape {
@@ -108,13 +109,14 @@ pub fn interpolate<I: VertexIndex>(
             arg: "frags.tri_id",
             what: "pixel",
             element: p,
+            target: "triangle",
             index: frags.tri_id[p] as i64,
             count: triangles,
         });
     }
     let width = frags.res.width();
     let c = attr.channels;
-    let mut out = vec![0.0f32; frags.res.pixels() * c];
+    let mut out = zeroed_output(frags.res.pixels(), c)?;
     let pool = threads::pool(threads::thread_count(threads)?)?;
     pool.install(|| {
         out.par_chunks_mut(width * c).enumerate().for_each(|(row, out_row)| {
@@ -142,6 +144,17 @@ pub fn interpolate<I: VertexIndex>(
         });
     });
     Ok(out)
+}
+
+/// A zero-filled `pixels * channels` output, or an error if it cannot be allocated (a huge
+/// channel count must not abort the process).
+fn zeroed_output(pixels: usize, channels: usize) -> Result<Vec<f32>> {
+    let n = pixels.checked_mul(channels).filter(|n| n.checked_mul(4).is_some_and(|b| b <= isize::MAX as usize));
+    let too_big = || Error::OutOfMemory { arg: "attr", bytes: pixels as u128 * channels as u128 * 4 };
+    let n = n.ok_or_else(too_big)?;
+    // Ask first without touching the memory, then allocate zeroed pages lazily (calloc).
+    Vec::<f32>::new().try_reserve_exact(n).map_err(|_| too_big())?;
+    Ok(vec![0.0; n])
 }
 
 /// Screen-space weights of pixel `p` (module doc).

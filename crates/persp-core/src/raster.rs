@@ -3,9 +3,10 @@
 //! Walks the tile's bin in order. For each piece and each of its rows inside the tile, the covered
 //! pixels form one span (a triangle is convex), found exactly by solving each integer edge
 //! function for its sign change (`Edge::clip_row_span`), so the inner loop has no coverage test at
-//! all, only the depth test: the key is `z/w` from the piece's depth plane in f64, and a pixel is
-//! taken only by a strictly smaller value. Since pieces arrive in triangle order, an exact tie
-//! keeps the lower triangle index.
+//! all, only the depth test: the key is `z/w` from the piece's depth plane, evaluated in f64 and
+//! rounded to f32 (the value the output shows, so that "equal depth" means equal output depth),
+//! and a pixel is taken only by a strictly smaller key. Since pieces arrive in triangle order, an
+//! exact tie keeps the lower triangle index.
 //!
 //! Narrow pieces (at most `NARROW` columns in the tile, the common case in dense meshes) skip the
 //! three divisions a row costs: their edge functions are stepped pixel by pixel instead, which is
@@ -24,13 +25,13 @@ pub const EMPTY: u32 = u32::MAX;
 
 /// Per-tile scratch, reused from tile to tile by one worker.
 pub struct TileScratch {
-    pub depth: Box<[f64; TILE_W * TILE_H]>,
+    pub depth: Box<[f32; TILE_W * TILE_H]>,
     pub id: Box<[u32; TILE_W * TILE_H]>,
 }
 
 impl Default for TileScratch {
     fn default() -> Self {
-        TileScratch { depth: Box::new([f64::INFINITY; TILE_W * TILE_H]), id: Box::new([EMPTY; TILE_W * TILE_H]) }
+        TileScratch { depth: Box::new([f32::INFINITY; TILE_W * TILE_H]), id: Box::new([EMPTY; TILE_W * TILE_H]) }
     }
 }
 
@@ -68,7 +69,7 @@ fn raster_tile_generic(
     batches: &[SetupBatch],
     scratch: &mut TileScratch,
 ) {
-    scratch.depth.fill(f64::INFINITY);
+    scratch.depth.fill(f32::INFINITY);
     scratch.id.fill(EMPTY);
     for &entry in bin {
         let (piece, full) = lookup(batches, entry);
@@ -125,7 +126,7 @@ fn raster_narrow(
         for col in c0..=c1 {
             if e[0] >= 0 && e[1] >= 0 && e[2] >= 0 {
                 let i = base + (col - cols.0) as usize;
-                let z = piece.depth.at(col as f64, row_part);
+                let z = piece.depth.at(col as f64, row_part) as f32;
                 if z < scratch.depth[i] {
                     scratch.depth[i] = z;
                     scratch.id[i] = piece.parent;
@@ -140,9 +141,9 @@ fn raster_narrow(
 
 /// The depth test over one span: `z = a col + row_part`, taken where strictly nearer.
 #[inline(always)]
-fn depth_test_span(depth: &mut [f64], id: &mut [u32], first_col: f64, a: f64, row_part: f64, winner: u32) {
+fn depth_test_span(depth: &mut [f32], id: &mut [u32], first_col: f64, a: f64, row_part: f64, winner: u32) {
     for (i, (d, id)) in depth.iter_mut().zip(id.iter_mut()).enumerate() {
-        let z = a * (first_col + i as f64) + row_part; // = Plane::at, bit for bit
+        let z = (a * (first_col + i as f64) + row_part) as f32; // = Plane::at, bit for bit
         let nearer = z < *d;
         *d = if nearer { z } else { *d };
         *id = if nearer { winner } else { *id };

@@ -5,7 +5,11 @@
 //! `q_i = b_i / w` (setup's module doc),
 //! then `w = 1 / sum q` (paper eq. 12) and `b_i = q_i / sum q` (eq. 16), in f64, rounded once to
 //! f32. Runs of pixels with the same winner share the planes' row parts, and the loop over a run
-//! vectorizes. Empty pixels get `tri_id = -1`, zero weights, and `+inf` depth and w.
+//! vectorizes. Empty pixels get `tri_id = -1`, zero weights, and `+inf` depth and w. So does a
+//! covered center where `1/w <= 0` or where a weight leaves `[-1, 2]`: snapping can move an edge
+//! lying within 1/256 pixel of its plane's horizon (a ground plane reaching 10^6 away) past it,
+//! where no point of the triangle projects (legitimate weights at snapped edges are off by
+//! about 1/256 pixel over the triangle's width, far inside that range).
 //!
 //! A row is resolved into a small staging buffer (in L1) and then streamed out to the image with
 //! non-temporal stores (`store`), which write the G-buffer without first reading it.
@@ -101,20 +105,27 @@ fn resolve_row_generic(
             let planes = cache.get(id, mesh, viewport);
             let r = row as f64;
             let row_parts = planes.map(|p| p.row_part(r));
-            out.tri_id[run.clone()].fill(id as i32);
             let first_col = (cols.0 + start as i64) as f64;
-            for (i, ((bary, w), depth)) in out.bary[run.clone()]
+            for (i, (((bary, w), depth), id_out)) in out.bary[run.clone()]
                 .iter_mut()
                 .zip(&mut out.w[run.clone()])
                 .zip(&mut out.depth[run.clone()])
+                .zip(&mut out.tri_id[run.clone()])
                 .enumerate()
             {
                 let c = first_col + i as f64;
                 let q = [0, 1, 2].map(|k| planes[k].at(c, row_parts[k]));
-                let inv = 1.0 / (q[0] + q[1] + q[2]);
-                *bary = q.map(|q| (q * inv) as f32);
-                *w = inv as f32;
-                *depth = depths[start + i] as f32;
+                let inv_w = q[0] + q[1] + q[2];
+                let inv = 1.0 / inv_w;
+                // A center within snapping distance (1/256 px) beyond the triangle's horizon line
+                // (1/w <= 0 there: no point of the plane projects to it), or so close to it that
+                // the weights run away, reads as empty (module doc).
+                let b = q.map(|q| q * inv);
+                let visible = inv_w > 0.0 && (inv as f32).is_finite() && b.iter().all(|b| (-1.0..=2.0).contains(b));
+                *bary = if visible { b.map(|b| b as f32) } else { [0.0; 3] };
+                *w = if visible { inv as f32 } else { f32::INFINITY };
+                *depth = if visible { depths[start + i] } else { f32::INFINITY };
+                *id_out = if visible { id as i32 } else { -1 };
             }
         }
         start = end;

@@ -60,11 +60,12 @@ fn interpolate_checks_its_arguments() {
     let short = Attributes::new(&attr[..4], 2).unwrap();
     let e = interpolate(frags.view(), &tri, short, InterpMode::Perspective, None).unwrap_err();
     assert_eq!(e.kind(), ErrorKind::Index);
+    assert!(e.to_string().starts_with("attr:"), "{e}");
     // A G-buffer whose ids were tampered with.
     let mut bad = frags.clone();
     bad.tri_id[5] = 9;
     let m = message(interpolate(bad.view(), &tri, a2, InterpMode::Perspective, None));
-    assert!(m.contains("pixel 5"), "{m}");
+    assert!(m.contains("pixel 5") && m.contains("triangle 9") && m.contains("1 triangles"), "{m}");
 }
 
 #[test]

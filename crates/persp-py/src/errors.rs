@@ -2,12 +2,13 @@
 
 use persp_core::{Error, ErrorKind};
 use pyo3::PyErr;
-use pyo3::exceptions::{PyIndexError, PyValueError};
+use pyo3::exceptions::{PyIndexError, PyMemoryError, PyValueError};
 
 /// A core error as the Python exception its kind calls for.
 pub fn to_py(err: Error) -> PyErr {
     match err.kind() {
         ErrorKind::Index => PyIndexError::new_err(err.to_string()),
         ErrorKind::Value => PyValueError::new_err(err.to_string()),
+        ErrorKind::Memory => PyMemoryError::new_err(err.to_string()),
     }
 }

@@ -11,6 +11,7 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("MAX_THREADS", persp_core::threads::MAX_THREADS)?;
     m.add_class::<raster::Fragments>()?;
     m.add_function(wrap_pyfunction!(raster::rasterize, m)?)?;
     m.add_function(wrap_pyfunction!(raster::interpolate, m)?)?;

@@ -96,10 +96,11 @@ pub fn rasterize<'py>(
                         target.res.width()
                     )));
                 }
-                let mut tri_id = target.tri_id.bind(py).readwrite();
-                let mut bary = target.bary.bind(py).readwrite();
-                let mut depth = target.depth.bind(py).readwrite();
-                let mut w = target.w.bind(py).readwrite();
+                let writable = |e: numpy::BorrowError| PyValueError::new_err(format!("out: its arrays must be writable ({e})"));
+                let mut tri_id = target.tri_id.bind(py).try_readwrite().map_err(writable)?;
+                let mut bary = target.bary.bind(py).try_readwrite().map_err(writable)?;
+                let mut depth = target.depth.bind(py).try_readwrite().map_err(writable)?;
+                let mut w = target.w.bind(py).try_readwrite().map_err(writable)?;
                 let contiguous = |_| PyValueError::new_err("out: its arrays must stay C-contiguous");
                 let gbuf = GBufferMut {
                     tri_id: tri_id.as_slice_mut().map_err(contiguous)?,
@@ -149,8 +150,9 @@ pub fn interpolate<'py>(
     let channels = attr.shape()[1];
     let values = attr.as_slice().map_err(|_| PyValueError::new_err("attr: expected a C-contiguous array"))?;
     let attr = Attributes::new(values, channels).map_err(to_py)?;
-    let tri_id = frags.tri_id.bind(py).readonly();
-    let bary = frags.bary.bind(py).readonly();
+    let borrowed = |e: numpy::BorrowError| PyValueError::new_err(format!("frags: its arrays are in use ({e})"));
+    let tri_id = frags.tri_id.bind(py).try_readonly().map_err(borrowed)?;
+    let bary = frags.bary.bind(py).try_readonly().map_err(borrowed)?;
     let view = FragmentsRef {
         res: frags.res,
         tri_id: tri_id.as_slice().map_err(|_| PyValueError::new_err("frags.tri_id must stay C-contiguous"))?,

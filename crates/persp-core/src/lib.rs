@@ -26,6 +26,7 @@
 //! ```
 
 pub mod binning;
+pub mod camera;
 pub mod clip;
 pub mod edge;
 pub mod error;
@@ -42,8 +43,11 @@ pub mod simd;
 pub mod threads;
 pub mod viewport;
 
+pub use camera::{Camera, Projection};
 pub use error::{Error, ErrorKind, Result};
 pub use fragments::{AffineSupport, Fragments, FragmentsRef, GBufferMut};
+/// The vector types of [`camera`]'s API.
+pub use glam;
 pub use input::{ClipMesh, CullMode, Resolution, VertexIndex};
 pub use interpolate::{Attributes, InterpMode, interpolate};
 pub use pipeline::{RasterOptions, rasterize, rasterize_into};

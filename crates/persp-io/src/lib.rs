@@ -3,12 +3,24 @@
 //! - [`load_mesh`]: OBJ (+MTL), PLY, glTF 2.0 and STL into one [`Mesh`] ([`load`](mod@load)
 //!   says what each format supports).
 //!
+//! - [`render`]: a mesh and a [`persp_core::Camera`] to a shaded image ([`shade`] lists the
+//!   modes) and its G-buffer.
+//! - [`save_array`], [`save_arrays`]: PNG, EXR, NPY and NPZ ([`save`] has the table).
+//!
 //! Errors ([`IoError`]) name the file and the line or byte offset at fault.
 
+pub mod array;
 pub mod error;
 pub mod load;
 pub mod mesh;
+pub mod render;
+pub mod save;
+pub mod shade;
 
+pub use array::{Array, ArrayData};
 pub use error::{IoError, Location, Result};
 pub use load::{Loaded, MeshFormat, load_mesh};
 pub use mesh::{Material, Mesh, MeshData, Texture};
+pub use render::{Background, RenderOptions, Rendered, render};
+pub use save::{FileFormat, save_array, save_arrays};
+pub use shade::{Colormap, Shade, sample::Filter};

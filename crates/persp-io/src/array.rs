@@ -1,0 +1,95 @@
+//! Named n-dimensional arrays: what renders produce and what the savers write.
+
+/// The element type and values of an [`Array`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum ArrayData {
+    F32(Vec<f32>),
+    I32(Vec<i32>),
+    U8(Vec<u8>),
+    U16(Vec<u16>),
+}
+
+impl ArrayData {
+    pub fn len(&self) -> usize {
+        match self {
+            ArrayData::F32(v) => v.len(),
+            ArrayData::I32(v) => v.len(),
+            ArrayData::U8(v) => v.len(),
+            ArrayData::U16(v) => v.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The values as f32 (exact for every type but `i32` beyond 2^24).
+    pub fn to_f32(&self) -> Vec<f32> {
+        match self {
+            ArrayData::F32(v) => v.clone(),
+            ArrayData::I32(v) => v.iter().map(|&x| x as f32).collect(),
+            ArrayData::U8(v) => v.iter().map(|&x| x as f32).collect(),
+            ArrayData::U16(v) => v.iter().map(|&x| x as f32).collect(),
+        }
+    }
+}
+
+/// A row-major array with a name (its key in an NPZ file, its channel prefix in an EXR file).
+///
+/// # Guarantees
+/// `data.len()` is the product of `shape`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Array {
+    name: String,
+    shape: Vec<usize>,
+    data: ArrayData,
+}
+
+impl Array {
+    /// ```
+    /// use persp_io::{Array, ArrayData};
+    /// let a = Array::new("depth", vec![2, 3], ArrayData::F32(vec![0.0; 6])).unwrap();
+    /// assert_eq!(a.shape(), &[2, 3]);
+    /// assert!(Array::new("x", vec![2, 2], ArrayData::U8(vec![0; 3])).is_err());
+    /// ```
+    pub fn new(
+        name: impl Into<String>,
+        shape: Vec<usize>,
+        data: ArrayData,
+    ) -> crate::Result<Array> {
+        let name = name.into();
+        let n = shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
+        if n != Some(data.len()) {
+            return Err(crate::IoError::argument(
+                "array",
+                format!(
+                    "{name}: shape {shape:?} needs {n:?} values, got {}",
+                    data.len()
+                ),
+            ));
+        }
+        Ok(Array { name, shape, data })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    pub fn shape(&self) -> &[usize] {
+        &self.shape
+    }
+    pub fn data(&self) -> &ArrayData {
+        &self.data
+    }
+    pub fn into_data(self) -> ArrayData {
+        self.data
+    }
+
+    /// `(height, width, channels)` of an image-shaped array (`(H, W)` has one channel).
+    pub fn image_shape(&self) -> Option<(usize, usize, usize)> {
+        match self.shape[..] {
+            [h, w] => Some((h, w, 1)),
+            [h, w, c] => Some((h, w, c)),
+            _ => None,
+        }
+    }
+}

@@ -45,7 +45,7 @@ pub mod viewport;
 
 pub use camera::{Camera, Projection};
 pub use error::{Error, ErrorKind, Result};
-pub use fragments::{AffineSupport, Fragments, FragmentsRef, GBufferMut};
+pub use fragments::{TriangleData, Fragments, FragmentsRef, GBufferMut};
 /// The vector types of [`camera`]'s API.
 pub use glam;
 pub use input::{ClipMesh, CullMode, Resolution, VertexIndex};

@@ -1,25 +1,11 @@
 //! A depth legend drawn into the image's bottom-left corner: the color bar from near to far
-//! with the two values printed above its ends, in a 3 x 5 pixel font scaled with the image.
+//! with the two values printed above its ends, in an 8 x 8 pixel font scaled with the image.
 
-/// Glyph rows, 3 bits each (bit 2 is the left column), for the characters numbers need.
-fn glyph(c: char) -> Option<[u8; 5]> {
-    Some(match c {
-        '0' => [7, 5, 5, 5, 7],
-        '1' => [2, 6, 2, 2, 7],
-        '2' => [7, 1, 7, 4, 7],
-        '3' => [7, 1, 7, 1, 7],
-        '4' => [5, 5, 7, 1, 1],
-        '5' => [7, 4, 7, 1, 7],
-        '6' => [7, 4, 7, 5, 7],
-        '7' => [7, 1, 1, 1, 1],
-        '8' => [7, 5, 7, 5, 7],
-        '9' => [7, 5, 7, 1, 7],
-        '.' => [0, 0, 0, 0, 2],
-        '-' => [0, 0, 7, 0, 0],
-        'e' => [0, 6, 7, 4, 3],
-        '+' => [0, 2, 7, 2, 0],
-        _ => return None,
-    })
+use font8x8::UnicodeFonts;
+
+/// The 8 x 8 glyph of `c` from the public-domain `font8x8` (row bits, bit 0 leftmost).
+fn glyph(c: char) -> Option<[u8; 8]> {
+    font8x8::BASIC_FONTS.get(c)
 }
 
 /// A number in at most about 8 characters: fixed with 3 decimals in a readable range, else
@@ -52,9 +38,9 @@ impl Canvas<'_> {
     fn text(&mut self, x0: usize, y0: usize, s: usize, text: &str) {
         for (i, rows) in text.chars().filter_map(glyph).enumerate() {
             for (r, bits) in rows.iter().enumerate() {
-                for c in 0..3 {
-                    if bits >> (2 - c) & 1 == 1 {
-                        self.fill(x0 + i * 4 * s + c * s, y0 + r * s, s, s, [1.0; 3]);
+                for c in 0..8 {
+                    if bits >> c & 1 == 1 {
+                        self.fill(x0 + i * 8 * s + c * s, y0 + r * s, s, s, [1.0; 3]);
                     }
                 }
             }
@@ -64,12 +50,12 @@ impl Canvas<'_> {
     /// Draws the legend for `near..far` colored by `map`; skipped when the image is too small
     /// to hold it (returns whether it was drawn).
     pub fn depth_legend(&mut self, near: f32, far: f32, map: impl Fn(f32) -> [f32; 3]) -> bool {
-        let s = (self.height / 120).max(1);
+        let s = (self.height / 240).max(1);
         let (near_label, far_label) = (label(near), label(far));
-        let text_w = |t: &str| t.chars().filter(|&c| glyph(c).is_some()).count() * 4 * s;
+        let text_w = |t: &str| t.chars().filter(|&c| glyph(c).is_some()).count() * 8 * s;
         let bar_w = (text_w(&near_label) + text_w(&far_label) + 4 * s).max(self.width / 3);
         let (m, bar_h) = (2 * s, 3 * s);
-        let (box_w, box_h) = (bar_w + 2 * m, 2 * m + 5 * s + s + bar_h);
+        let (box_w, box_h) = (bar_w + 2 * m, 2 * m + 8 * s + 2 * s + bar_h);
         if box_w > self.width || 3 * box_h > self.height {
             return false;
         }
@@ -77,12 +63,12 @@ impl Canvas<'_> {
         self.fill(x0, y0, box_w, box_h, [0.0; 3]);
         self.text(x0 + m, y0 + m, s, &near_label);
         self.text(
-            x0 + m + bar_w - text_w(&far_label) + s,
+            x0 + m + bar_w - text_w(&far_label),
             y0 + m,
             s,
             &far_label,
         );
-        let bar_y = y0 + m + 6 * s;
+        let bar_y = y0 + m + 10 * s;
         for i in 0..bar_w {
             // Left end is near (t = 1 in the shading map), right end far (t = 0).
             let color = map(1.0 - i as f32 / (bar_w - 1).max(1) as f32);
@@ -115,10 +101,12 @@ mod tests {
             height: h,
         };
         assert!(canvas.depth_legend(1.0, 2.0, |t| [t, 0.0, 1.0 - t]));
-        // Bar row: y = h - box_h + m + 6 = 120 - 13 + 2 + 6 = 115 (s = 1); left end near (t = 1).
+        // s = 1, box_h = 2 + 8 + 2 + 3 + 2 = 17: the bar's first row is 120 - 17 + 2 + 10 = 115;
+        // bar_w = max(2 labels * 5 chars * 8 + 4, 200 / 3) = 84; its left end is near (t = 1).
         let px = |x: usize, y: usize| &rgba[(y * w + x) * 4..][..3];
         assert_eq!(px(2, 115), &[1.0, 0.0, 0.0]);
-        assert_eq!(px(2 + 66 - 1, 115), &[0.0, 0.0, 1.0]);
+        assert_eq!(px(2 + 84 - 1, 115), &[0.0, 0.0, 1.0]);
+        assert_eq!(px(1, 115), &[0.0, 0.0, 0.0], "the box's margin");
         assert_eq!(
             px(150, 50),
             &[0.5, 0.5, 0.5],

@@ -3,8 +3,10 @@
 
 mod demo;
 mod demo_scene;
+mod info;
 mod label;
 mod output;
+mod render;
 
 use clap::{Parser, Subcommand};
 
@@ -19,6 +21,8 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     Demo(demo::Args),
+    Render(render::Args),
+    Info(info::Args),
 }
 
 /// Runs the command line with `args` (program name first) and returns the process exit code.
@@ -37,6 +41,8 @@ where
     };
     let result = match cli.command {
         Command::Demo(args) => demo::run(args),
+        Command::Render(args) => render::run(args),
+        Command::Info(args) => info::run(args),
     };
     match result {
         Ok(()) => 0,

@@ -33,11 +33,9 @@ impl fmt::Display for Location {
 #[derive(Debug, thiserror::Error)]
 pub enum IoError {
     /// The operating system refused (missing file, permissions, disk full).
-    #[error("{}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    /// (`err`, not `source`: the message already includes it, so error chains don't repeat it.)
+    #[error("{}: {err}", path.display())]
+    Io { path: PathBuf, err: std::io::Error },
     /// The file is malformed or truncated.
     #[error("{}: {at}{msg}", path.display())]
     Parse {
@@ -61,10 +59,7 @@ pub enum IoError {
 
 impl IoError {
     pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
-        IoError::Io {
-            path: path.to_owned(),
-            source,
-        }
+        IoError::Io { path: path.to_owned(), err: source }
     }
 
     pub(crate) fn parse(path: &Path, at: Location, msg: impl Into<String>) -> Self {

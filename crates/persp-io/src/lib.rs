@@ -5,6 +5,7 @@
 //!
 //! - [`render`]: a mesh and a [`persp_core::Camera`] to a shaded image ([`shade`] lists the
 //!   modes) and its G-buffer.
+//! - [`views`]: default framing, orbits and camera files (JSON) for a mesh.
 //! - [`save_array`], [`save_arrays`]: PNG, EXR, NPY and NPZ ([`save`] has the table).
 //!
 //! Errors ([`IoError`]) name the file and the line or byte offset at fault.
@@ -16,6 +17,7 @@ pub mod mesh;
 pub mod render;
 pub mod save;
 pub mod shade;
+pub mod views;
 
 pub use array::{Array, ArrayData};
 pub use error::{IoError, Location, Result};

@@ -59,7 +59,7 @@ pub(crate) fn load(path: &Path, bytes: &[u8], warnings: &mut Vec<String>) -> Res
         .map_err(|e| locate(path, bytes, e, obj_fails))?;
     match failure.into_inner() {
         // A missing MTL file is like a missing texture: shade with default colors.
-        Some(IoError::Io { path: mtl, source }) => warnings.push(format!(
+        Some(IoError::Io { path: mtl, err: source }) => warnings.push(format!(
             "{}: material library {}: {source}; using default materials",
             path.display(),
             mtl.display()

@@ -26,6 +26,8 @@ from ._persp import interpolate as _interpolate
 from ._persp import rasterize as _rasterize
 
 __all__ = ["Fragments", "rasterize", "interpolate", "__version__"]
+from .mesh import Camera, Material, Mesh, PerspWarning, SHADES, load_mesh, render, save  # noqa: E402
+__all__ += ["Camera", "Material", "Mesh", "PerspWarning", "SHADES", "load_mesh", "render", "save"]
 
 _CULL = ("none", "back", "front")
 _MODES = ("perspective", "affine", "flat")

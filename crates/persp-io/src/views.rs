@@ -75,7 +75,7 @@ pub fn orbit(mesh: &Mesh, n: usize, direction: Option<DVec3>, ortho: bool, fov: 
 pub fn look_at(mesh: &Mesh, eye: DVec3, target: Option<DVec3>, up: Option<DVec3>, lens: Lens, planes: (Option<f64>, Option<f64>)) -> Result<Camera> {
     let s = sphere(mesh);
     let probe = Camera::look_at(eye, target.unwrap_or(s.0), up.unwrap_or(DVec3::Y), Projection::perspective(DEFAULT_FOV, 0.1, 1.0)?)?;
-    let (near, far) = fitted(&probe.view, s, planes, lens);
+    let (near, far) = fitted_planes(&probe.view, s, planes, matches!(lens, Lens::Orthographic(_)));
     let projection = match lens {
         Lens::Perspective(fov) => Projection::perspective(fov, near, far)?,
         Lens::Orthographic(height) => Projection::orthographic(height, near, far)?,
@@ -87,7 +87,7 @@ pub fn look_at(mesh: &Mesh, eye: DVec3, target: Option<DVec3>, up: Option<DVec3>
 pub fn opencv(mesh: &Mesh, k: [f64; 4], size: (usize, usize), world_to_camera: DMat4, planes: (Option<f64>, Option<f64>)) -> Result<Camera> {
     let [fx, fy, cx, cy] = k;
     let probe = Camera::from_opencv(world_to_camera, Projection::pinhole(fx, fy, cx, cy, size.0, size.1, 0.1, 1.0)?)?;
-    let (near, far) = fitted(&probe.view, sphere(mesh), planes, Lens::Perspective(DEFAULT_FOV));
+    let (near, far) = fitted_planes(&probe.view, sphere(mesh), planes, false);
     Ok(Camera { projection: Projection::pinhole(fx, fy, cx, cy, size.0, size.1, near, far)?, ..probe })
 }
 
@@ -100,10 +100,11 @@ pub enum Lens {
     Orthographic(f64),
 }
 
-fn fitted(view: &DMat4, s: (DVec3, f64), (near, far): (Option<f64>, Option<f64>), lens: Lens) -> (f64, f64) {
+/// The given planes, else [`depth_planes`]; an orthographic camera may see behind its eye, so
+/// its fitted near plane may go there.
+pub fn fitted_planes(view: &DMat4, s: (DVec3, f64), (near, far): (Option<f64>, Option<f64>), ortho: bool) -> (f64, f64) {
     let (n, f) = depth_planes(view, s);
-    // An orthographic camera may see behind its eye; let its near plane go there.
-    let n = if matches!(lens, Lens::Orthographic(_)) { -view.transform_point3(s.0).z - 1.01 * s.1 } else { n };
+    let n = if ortho { -view.transform_point3(s.0).z - 1.01 * s.1 } else { n };
     (near.unwrap_or(n), far.unwrap_or(f))
 }
 

@@ -3,6 +3,7 @@
 
 mod convert;
 mod errors;
+mod mesh;
 mod raster;
 mod tools;
 
@@ -15,5 +16,6 @@ fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(raster::rasterize, m)?)?;
     m.add_function(wrap_pyfunction!(raster::interpolate, m)?)?;
     tools::register(m)?;
+    mesh::register(m)?;
     Ok(())
 }

@@ -212,7 +212,9 @@ pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade, filter: Fi
                 }
             }
         };
-        px.copy_from_slice(&[rgb[0], rgb[1], rgb[2], 1.0]);
+        // Weights may stray a few 1e-4 outside 0..1 at edges (coverage uses snapped vertices,
+        // weights the exact ones): keep colors in range.
+        px.copy_from_slice(&[rgb[0].clamp(0.0, 1.0), rgb[1].clamp(0.0, 1.0), rgb[2].clamp(0.0, 1.0), 1.0]);
     }
     out
 }

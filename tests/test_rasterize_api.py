@@ -313,3 +313,25 @@ def test_gil_is_released_while_rendering():
     attr = rng.uniform(-1, 1, (len(pos), 8)).astype(np.float32)
     stall, duration = _longest_stall_during(lambda: persp.interpolate(attr, frags, tri, threads=1))
     assert stall < 0.5 * duration, f"a Python thread stalled {stall:.3f} s of a {duration:.3f} s interpolate"
+
+
+def test_interpolate_out_reuses_the_array_and_matches_a_fresh_call():
+    rng = np.random.default_rng(3)
+    pos = np.concatenate([rng.uniform(-1, 1, (30, 2)), rng.uniform(-0.5, 0.5, (30, 1)), rng.uniform(1, 3, (30, 1))], 1)
+    pos[:, :2] *= pos[:, 3:]
+    tri = rng.integers(0, 30, (20, 3))
+    attr = rng.normal(size=(30, 5)).astype(np.float32)
+    frags = persp.rasterize(pos, tri, (37, 53))
+    for mode in ("perspective", "affine", "flat"):
+        fresh = persp.interpolate(attr, frags, tri, mode)
+        out = np.full((37, 53, 5), np.nan, np.float32)  # every value must be overwritten
+        got = persp.interpolate(attr, frags, tri, mode, out=out)
+        assert got is out
+        assert np.array_equal(out, fresh)
+    one = np.full((37, 53), np.nan, np.float32)
+    assert persp.interpolate(attr[:, 0], frags, tri, out=one) is one
+    assert np.array_equal(one, persp.interpolate(attr[:, 0], frags, tri))
+    with pytest.raises(ValueError, match="out"):
+        persp.interpolate(attr, frags, tri, out=np.zeros((37, 53, 4), np.float32))
+    with pytest.raises(TypeError, match="out"):
+        persp.interpolate(attr, frags, tri, out=np.zeros((37, 53, 5)))

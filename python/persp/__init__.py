@@ -83,6 +83,7 @@ def interpolate(
     mode: str = "perspective",
     *,
     threads: Optional[int] = None,
+    out: Optional[np.ndarray] = None,
 ) -> np.ndarray:
     """Interpolate per-vertex attributes over a G-buffer.
 
@@ -93,6 +94,9 @@ def interpolate(
         mode: "perspective" (default, correct in 3D), "affine" (linear in screen space, OpenGL
             ``noperspective``; on near-clipped triangles linear over each clipped piece, as
             OpenGL does) or "flat" (the value at each triangle's first vertex).
+        threads: as in ``rasterize``.
+        out: a float32 C-contiguous array of the result's shape to write into (every value is
+            written), so that repeated frames reuse memory; it is returned.
 
     Returns:
         (H, W, C) float32 (or (H, W) for a 1-D ``attr``); 0 where no triangle covers the pixel.
@@ -103,5 +107,14 @@ def interpolate(
     attr = _convert.float_rows(attr, "attr", None)
     tri = _convert.index_rows(tri, "tri", 3)
     mode = _convert.choice(mode, "mode", _MODES)
-    values = _interpolate(attr, frags, tri, mode, _convert.threads(threads))
+    target = None
+    if out is not None:
+        if not isinstance(out, np.ndarray) or out.dtype != np.float32:
+            raise TypeError(f"out: expected a float32 numpy array, got {type(out).__name__}")
+        target = out[..., None] if one_channel and out.ndim == 2 else out
+        if target.ndim != 3:
+            raise ValueError(f"out: expected an (H, W, C) array, got shape {out.shape}")
+    values = _interpolate(attr, frags, tri, mode, _convert.threads(threads), target)
+    if out is not None:
+        return out
     return values[..., 0] if one_channel else values

@@ -94,6 +94,21 @@ pub fn interpolate<I: VertexIndex>(
     mode: InterpMode,
     threads: Option<usize>,
 ) -> Result<Vec<f32>> {
+    let mut out = zeroed_output(frags.res.pixels(), attr.channels)?;
+    interpolate_into(frags, tri, attr, mode, threads, &mut out)?;
+    Ok(out)
+}
+
+/// [`interpolate`] into an existing `(H, W, C)` buffer (every value is written), so that repeated
+/// frames reuse its memory.
+pub fn interpolate_into<I: VertexIndex>(
+    frags: FragmentsRef,
+    tri: &[[I; 3]],
+    attr: Attributes,
+    mode: InterpMode,
+    threads: Option<usize>,
+    out: &mut [f32],
+) -> Result<()> {
     // Indices beyond `attr`'s rows: `attr` is what is short (the same `tri` was rasterized).
     let tri = validate_indices("attr", "triangle", tri, attr.vertices())?;
     let triangles = frags.triangles.count();
@@ -114,36 +129,40 @@ pub fn interpolate<I: VertexIndex>(
             count: triangles,
         });
     }
-    let width = frags.res.width();
-    let c = attr.channels;
-    let mut out = zeroed_output(frags.res.pixels(), c)?;
+    let (width, c) = (frags.res.width(), attr.channels);
+    if out.len() != frags.res.pixels() * c {
+        return Err(Error::Shape {
+            arg: "out",
+            expected: format!("({}, {width}, {c}) values", frags.res.height()),
+            got: format!("{} values", out.len()),
+        });
+    }
     let pool = threads::pool(threads::thread_count(threads)?)?;
     pool.install(|| {
         out.par_chunks_mut(width * c).enumerate().for_each(|(row, out_row)| {
-            for (col, value) in out_row.chunks_exact_mut(c).enumerate() {
-                let p = row * width + col;
-                let t = frags.tri_id[p];
+            let ids = &frags.tri_id[row * width..][..width];
+            for (col, (value, &t)) in out_row.chunks_exact_mut(c).zip(ids).enumerate() {
                 if t < 0 {
+                    value.fill(0.0);
                     continue;
                 }
-                let corners = tri[t as usize];
-                let weights = match mode {
+                let [i0, i1, i2] = tri[t as usize];
+                let w = match mode {
                     InterpMode::Flat => {
-                        value.copy_from_slice(attr.row(corners[0]));
+                        value.copy_from_slice(attr.row(i0));
                         continue;
                     }
-                    InterpMode::Perspective => frags.bary[p],
-                    InterpMode::Affine => affine_weights(frags, t as u32, p, row, col),
+                    InterpMode::Perspective => frags.bary[row * width + col],
+                    InterpMode::Affine => affine_weights(frags, t as u32, row * width + col, row, col),
                 };
-                for (k, &v) in corners.iter().enumerate() {
-                    for (o, a) in value.iter_mut().zip(attr.row(v)) {
-                        *o += weights[k] * a;
-                    }
+                let rows = value.iter_mut().zip(attr.row(i0)).zip(attr.row(i1)).zip(attr.row(i2));
+                for (((o, a0), a1), a2) in rows {
+                    *o = w[0] * a0 + w[1] * a1 + w[2] * a2;
                 }
             }
         });
     });
-    Ok(out)
+    Ok(())
 }
 
 /// A zero-filled `pixels * channels` output, or an error if it cannot be allocated (a huge

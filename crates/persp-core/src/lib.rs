@@ -50,5 +50,5 @@ pub use fragments::{TriangleData, Fragments, FragmentsRef, GBufferMut};
 /// The vector types of [`camera`]'s API.
 pub use glam;
 pub use input::{ClipMesh, CullMode, Resolution, VertexIndex};
-pub use interpolate::{Attributes, InterpMode, interpolate};
+pub use interpolate::{Attributes, InterpMode, interpolate, interpolate_into};
 pub use pipeline::{RasterOptions, rasterize, rasterize_into};

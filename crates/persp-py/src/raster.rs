@@ -137,7 +137,8 @@ pub fn rasterize<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (attr, frags, tri, mode, threads))]
+#[pyo3(signature = (attr, frags, tri, mode, threads, out))]
+#[allow(clippy::too_many_arguments)]
 pub fn interpolate<'py>(
     py: Python<'py>,
     attr: PyReadonlyArray2<'py, f32>,
@@ -145,6 +146,7 @@ pub fn interpolate<'py>(
     tri: Indices<'py>,
     mode: &str,
     threads: Option<usize>,
+    out: Option<Bound<'py, PyArray3<f32>>>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let mode = mode.parse::<InterpMode>().map_err(to_py)?;
     let channels = attr.shape()[1];
@@ -159,21 +161,37 @@ pub fn interpolate<'py>(
         bary: bytemuck::cast_slice(bary.as_slice().map_err(|_| PyValueError::new_err("frags.bary must stay C-contiguous"))?),
         triangles: &frags.triangles,
     };
-    let values = match &tri {
-        Indices::I32(t) => {
-            let t = rows::<i32, 3>(t, "tri")?;
-            py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))
-        }
-        Indices::I64(t) => {
-            let t = rows::<i64, 3>(t, "tri")?;
-            py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))
-        }
-    }
-    .map_err(to_py)?;
     let (h, w) = (frags.res.height(), frags.res.width());
-    Ok(Array3::from_shape_vec((h, w, channels), values)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?
-        .into_pyarray(py))
+    let out = match out {
+        Some(out) => {
+            if out.shape() != [h, w, channels] {
+                return Err(PyValueError::new_err(format!(
+                    "out: expected a float32 array of shape ({h}, {w}, {channels}), got {:?}",
+                    out.shape()
+                )));
+            }
+            out
+        }
+        // Zero-filled by calloc, so no page is touched twice.
+        None => PyArray3::zeros(py, [h, w, channels], false),
+    };
+    {
+        let writable = |e: numpy::BorrowError| PyValueError::new_err(format!("out: must be a writable array ({e})"));
+        let mut target = out.try_readwrite().map_err(writable)?;
+        let target = target.as_slice_mut().map_err(|_| PyValueError::new_err("out: expected a C-contiguous array"))?;
+        match &tri {
+            Indices::I32(t) => {
+                let t = rows::<i32, 3>(t, "tri")?;
+                py.detach(|| persp_core::interpolate_into(view, t, attr, mode, threads, target))
+            }
+            Indices::I64(t) => {
+                let t = rows::<i64, 3>(t, "tri")?;
+                py.detach(|| persp_core::interpolate_into(view, t, attr, mode, threads, target))
+            }
+        }
+        .map_err(to_py)?;
+    }
+    Ok(out)
 }
 
 use numpy::PyUntypedArrayMethods;

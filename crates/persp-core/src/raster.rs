@@ -71,7 +71,12 @@ fn raster_tile_generic(
 ) {
     scratch.depth.fill(f32::INFINITY);
     scratch.id.fill(EMPTY);
-    for &entry in bin {
+    for (k, &entry) in bin.iter().enumerate() {
+        // Pieces are scattered through memory (a bin lists every fourth, every hundredth...):
+        // fetch the one a few entries ahead while this one is rasterized.
+        if let Some(&ahead) = bin.get(k + PREFETCH_AHEAD) {
+            prefetch(lookup(batches, ahead).0);
+        }
         let (piece, full) = lookup(batches, entry);
         let [br0, br1, bc0, bc1] = piece.bbox.map(i64::from);
         let (r0, r1) = (rows.0.max(br0), rows.1.min(br1));
@@ -103,6 +108,27 @@ fn raster_tile_generic(
             );
         }
     }
+}
+
+/// How many bin entries ahead `raster_tile` prefetches.
+const PREFETCH_AHEAD: usize = 4;
+
+/// Asks for the cache lines of `piece` (a hint: no effect on results).
+#[inline(always)]
+fn prefetch(piece: &CoverageTri) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p = (piece as *const CoverageTri).cast::<i8>();
+        // SAFETY: a prefetch never faults and reads nothing; SSE is part of the x86_64 baseline.
+        #[allow(unused_unsafe)]
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p);
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = piece;
 }
 
 /// Pieces spanning fewer columns than this in a tile are covered pixel by pixel.

@@ -149,6 +149,9 @@ impl SetupContext {
             Clipped::Outside => {}
             Clipped::Inside => {
                 let pixel = corners.map(|c| self.viewport.to_pixel(c[0] as f64, c[1] as f64, c[3] as f64));
+                if self.culled_early(&pixel) {
+                    return;
+                }
                 if let Some(piece) = self.snap(pixel) {
                     if let Some(depth) = self.depth_plane(corners) {
                         out.coverage.push(piece.with(depth, parent));
@@ -168,6 +171,19 @@ impl SetupContext {
                     out.clipped.push(ClippedPiece { parent, pixel, bary: fan.map(|v| v.bary) });
                 }
             }
+        }
+    }
+
+    /// Culling of a triangle in front of the camera from its projected corners, before any other
+    /// work. With every `w_i > 0`, `det M = w0 w1 w2 * 2 area_ndc`, so the sign of the pixel-space
+    /// area (y down, hence negated) is the sign `depth_plane` tests; the two can differ only for a
+    /// triangle of area ~0, which covers nothing either way.
+    fn culled_early(&self, px: &[[f64; 2]; 3]) -> bool {
+        let area_y_down = (px[1][0] - px[0][0]) * (px[2][1] - px[0][1]) - (px[2][0] - px[0][0]) * (px[1][1] - px[0][1]);
+        match self.cull {
+            CullMode::None => false,
+            CullMode::Back => area_y_down > 0.0,
+            CullMode::Front => area_y_down < 0.0,
         }
     }
 

@@ -85,7 +85,7 @@ fn resolve_row_generic(
     let depths = &scratch.depth[tile_row * TILE_W..][..n];
     let mut stage = Staging { tri_id: [0; TILE_W], bary: [[0.0; 3]; TILE_W], depth: [0.0; TILE_W], w: [0.0; TILE_W] };
     let image = out;
-    let out = GBufferRow {
+    let mut out = GBufferRow {
         tri_id: &mut stage.tri_id[..n],
         bary: &mut stage.bary[..n],
         depth: &mut stage.depth[..n],
@@ -106,26 +106,14 @@ fn resolve_row_generic(
             let r = row as f64;
             let row_parts = planes.map(|p| p.row_part(r));
             let first_col = (cols.0 + start as i64) as f64;
-            for (i, (((bary, w), depth), id_out)) in out.bary[run.clone()]
-                .iter_mut()
-                .zip(&mut out.w[run.clone()])
-                .zip(&mut out.depth[run.clone()])
-                .zip(&mut out.tri_id[run.clone()])
-                .enumerate()
-            {
-                let c = first_col + i as f64;
-                let q = [0, 1, 2].map(|k| planes[k].at(c, row_parts[k]));
-                let inv_w = q[0] + q[1] + q[2];
-                let inv = 1.0 / inv_w;
-                // A center within snapping distance (1/256 px) beyond the triangle's horizon line
-                // (1/w <= 0 there: no point of the plane projects to it), or so close to it that
-                // the weights run away, reads as empty (module doc).
-                let b = q.map(|q| q * inv);
-                let visible = inv_w > 0.0 && (inv as f32).is_finite() && b.iter().all(|b| (-1.0..=2.0).contains(b));
-                *bary = if visible { b.map(|b| b as f32) } else { [0.0; 3] };
-                *w = if visible { inv as f32 } else { f32::INFINITY };
-                *depth = if visible { depths[start + i] } else { f32::INFINITY };
-                *id_out = if visible { id as i32 } else { -1 };
+            out.tri_id[run.clone()].fill(id as i32);
+            out.depth[run.clone()].copy_from_slice(&depths[run.clone()]);
+            resolve_run(&planes, row_parts, first_col, &mut out.bary[run.clone()], &mut out.w[run.clone()]);
+            // Centers beyond the horizon (module doc) are rare: find them in a second pass over
+            // the staged run, so that the pass above stays branch-free and vectorized.
+            let bad = out.w[run.clone()].iter().zip(&out.bary[run.clone()]).any(|(w, b)| beyond_horizon(*w, b));
+            if bad {
+                blank_beyond_horizon(&mut out, run.clone());
             }
         }
         start = end;
@@ -134,6 +122,46 @@ fn resolve_row_generic(
     stores.copy(image.bary, &stage.bary[..n]);
     stores.copy(image.depth, &stage.depth[..n]);
     stores.copy(image.w, &stage.w[..n]);
+}
+
+/// The weights and `w` of a run of pixels of one triangle: the vectorized heart of resolve.
+/// Computed into separate arrays first (they vectorize 4 doubles wide), then interleaved.
+#[inline(always)]
+fn resolve_run(planes: &[Plane; 3], row_parts: [f64; 3], first_col: f64, bary: &mut [[f32; 3]], w: &mut [f32]) {
+    let n = w.len();
+    let mut b = [[0.0f32; TILE_W]; 3];
+    for i in 0..n {
+        let c = first_col + i as f64;
+        let q = [0, 1, 2].map(|k| planes[k].at(c, row_parts[k]));
+        let inv = 1.0 / (q[0] + q[1] + q[2]);
+        for k in 0..3 {
+            b[k][i] = (q[k] * inv) as f32;
+        }
+        w[i] = inv as f32;
+    }
+    for (i, out) in bary.iter_mut().enumerate() {
+        *out = [b[0][i], b[1][i], b[2][i]];
+    }
+}
+
+/// Whether resolved weights say the center is beyond the triangle's horizon: `1/w <= 0` there
+/// (w negative, infinite or NaN), or weights outside `[-1, 2]`.
+#[inline]
+fn beyond_horizon(w: f32, bary: &[f32; 3]) -> bool {
+    !(w > 0.0 && w < f32::INFINITY) || bary.iter().any(|b| !(-1.0..=2.0).contains(b))
+}
+
+/// Empties the pixels of `run` whose weights say the center is beyond the triangle's horizon.
+#[cold]
+fn blank_beyond_horizon(out: &mut GBufferRow<'_>, run: std::ops::Range<usize>) {
+    for p in run {
+        if beyond_horizon(out.w[p], &out.bary[p]) {
+            out.tri_id[p] = -1;
+            out.bary[p] = [0.0; 3];
+            out.depth[p] = f32::INFINITY;
+            out.w[p] = f32::INFINITY;
+        }
+    }
 }
 
 /// The weight planes of recently seen triangles, so that a small triangle spanning several rows

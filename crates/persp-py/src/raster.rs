@@ -172,8 +172,14 @@ pub fn interpolate<'py>(
             }
             out
         }
-        // Zero-filled by calloc, so no page is touched twice.
-        None => PyArray3::zeros(py, [h, w, channels], false),
+        // numpy.zeros: calloc'd, so no page is touched twice, and a failed allocation raises
+        // MemoryError (rust-numpy's `zeros` would panic on it).
+        None => py
+            .import("numpy")?
+            .getattr("zeros")?
+            .call1(((h, w, channels), "float32"))?
+            .cast_into::<PyArray3<f32>>()
+            .map_err(|e| PyValueError::new_err(e.to_string()))?,
     };
     {
         let writable = |e: numpy::BorrowError| PyValueError::new_err(format!("out: must be a writable array ({e})"));

@@ -1,0 +1,67 @@
+"""The machine's memory-write floor for a G-buffer: how long a plain streaming write of the same
+byte count takes (issue 3 wants S1 at 4K within 2x of it).
+
+persp's G-buffer holds tri_id 4 + bary 12 + depth 4 + w 4 = 24 bytes per pixel. The floor is
+measured on a pre-faulted buffer (so page faults are not counted) with numpy's ``fill`` (it
+releases the GIL, so two threads each fill one half) and, where persp has it,
+``persp._persp.stream_fill`` (Rust, GIL released). The bench takes the fastest median.
+
+>>> res = measure(1 << 20, threads=2, frames=3)
+>>> sorted(res) == ["numpy fill"] or "persp stream_fill" in res
+True
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from statistics import median
+
+import numpy as np
+
+GBUFFER_BYTES_PER_PIXEL = 4 + 12 + 4 + 4
+
+
+def _numpy_fill(buf: np.ndarray, threads: int) -> None:
+    parts = np.array_split(buf, threads)
+    if threads == 1:
+        parts[0].fill(0)
+        return
+    workers = [threading.Thread(target=p.fill, args=(0,)) for p in parts]
+    for t in workers:
+        t.start()
+    for t in workers:
+        t.join()
+
+
+def _stream_fill():
+    """persp's own streaming fill, or None; its signature is ``(buf, value, threads)``."""
+    try:
+        from persp._persp import stream_fill
+    except ImportError:
+        return None
+    return lambda buf, threads: stream_fill(buf, 0, threads)
+
+
+def measure(nbytes: int, threads: int, frames: int) -> dict[str, list[float]]:
+    """Per method, ``frames`` timings in ms of writing ``nbytes`` with ``threads`` threads."""
+    buf = np.ones(nbytes, np.uint8)  # faulted in
+    methods = {"numpy fill": _numpy_fill}
+    if (fill := _stream_fill()) is not None:
+        methods["persp stream_fill"] = fill
+    out = {}
+    for name, fn in methods.items():
+        fn(buf, threads)  # warm-up
+        times = []
+        for _ in range(frames):
+            t0 = time.perf_counter()
+            fn(buf, threads)
+            times.append(1e3 * (time.perf_counter() - t0))
+        out[name] = times
+    return out
+
+
+def best(results: dict[str, list[float]]) -> tuple[str, float]:
+    """The method with the lowest median and that median (ms)."""
+    name = min(results, key=lambda k: median(results[k]))
+    return name, median(results[name])

@@ -1,0 +1,104 @@
+"""The persp side of the bench: the same scenes through ``persp.rasterize`` and ``persp.interpolate``.
+
+A frame is what a user waits for: from the scene's numpy arrays to finished numpy arrays (the
+G-buffer, plus the interpolated attributes where the scene has them). Two ways:
+
+* **fresh**: every frame allocates new outputs (and pays their page faults);
+* **reused**: ``rasterize(..., out=frags)`` renders into the previous frame's ``Fragments`` (and
+  ``interpolate(..., out=array)`` into the previous attribute array, if persp accepts it).
+
+Each reuse is detected once with a try; where persp has no ``out=``, :attr:`PerspRunner.reuse`
+says so and the bench prints ``n/a``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import persp
+
+import scenes
+
+# TEXTURE HOOK (S4): once persp has textures, set this to a function
+# ``(scene, frags, uv, threads) -> (H, W, 4) float32`` sampling ``scene.texture`` (RGBA uint8, row
+# 0 on top, repeat wrap) trilinearly at ``uv``; bench.py then asks llvmpipe to sample too
+# (``llvmpipe.py --textured``, a mipmapped GL_LINEAR_MIPMAP_LINEAR texture) and both sides time it.
+sample_texture = None
+
+
+class PerspRunner:
+    """One scene at one thread count; :meth:`frame` renders one timed frame."""
+
+    def __init__(self, scene: scenes.Scene, threads: int) -> None:
+        self.scene, self.threads = scene, threads
+        self.textured = sample_texture is not None and scene.texture is not None
+        self.frags = None
+        self.attr_out = None
+        self.reuse = {"rasterize": self._supports_out_raster(), "interpolate": False}
+        if scene.attr is not None:
+            self.reuse["interpolate"] = self._supports_out_interp()
+
+    def _rasterize(self, out=None):
+        s = self.scene
+        kw = {"out": out} if out is not None else {}
+        return persp.rasterize(s.pos, s.tri, s.res, cull=s.cull, threads=self.threads, **kw)
+
+    def _interpolate(self, frags, out=None):
+        kw = {"out": out} if out is not None else {}
+        return persp.interpolate(self.scene.attr, frags, self.scene.tri, threads=self.threads, **kw)
+
+    def _supports_out_raster(self) -> bool:
+        first = self._rasterize()
+        try:
+            self._rasterize(out=first)
+        except TypeError:
+            return False
+        return True
+
+    def _supports_out_interp(self) -> bool:
+        frags = self._rasterize()
+        first = self._interpolate(frags)
+        try:
+            self._interpolate(frags, out=first)
+        except TypeError:
+            return False
+        return True
+
+    def frame(self, reused: bool) -> dict[str, float]:
+        """One frame; returns the rasterize and interpolate (attributes, texture) times in ms."""
+        t0 = time.perf_counter()
+        frags = self._rasterize(self.frags if reused and self.reuse["rasterize"] else None)
+        t1 = time.perf_counter()
+        attr = None
+        if self.scene.attr is not None:
+            attr = self._interpolate(frags, self.attr_out if reused and self.reuse["interpolate"] else None)
+            if self.textured:
+                attr = sample_texture(self.scene, frags, attr, self.threads)
+        t2 = time.perf_counter()
+        self.frags, self.attr_out = frags, attr
+        return {"raster": 1e3 * (t1 - t0), "interp": 1e3 * (t2 - t1)}
+
+    def outputs(self) -> dict[str, np.ndarray]:
+        """The last frame's outputs, named as ``llvmpipe.Renderer.outputs`` names them."""
+        f = self.frags
+        out = {"tri_id": np.asarray(f.tri_id), "bary": np.asarray(f.bary), "depth": np.asarray(f.depth), "w": np.asarray(f.w)}
+        if self.attr_out is not None:
+            out["attr"] = self.attr_out
+        return out
+
+
+def run_case(scene: scenes.Scene, threads: int, frames: int, warmup: int) -> tuple[dict, PerspRunner]:
+    """Times ``frames`` fresh and (where persp allows) ``frames`` reused frames after ``warmup``
+    of each; returns ``{"fresh": {...}, "reused": {...} | None}`` lists of ms and the runner."""
+    r = PerspRunner(scene, threads)
+    result = {}
+    for mode in ("fresh", "reused"):
+        if mode == "reused" and not r.reuse["rasterize"]:
+            result[mode] = None
+            continue
+        for _ in range(warmup):
+            r.frame(mode == "reused")
+        times = [r.frame(mode == "reused") for _ in range(frames)]
+        result[mode] = {k: [t[k] for t in times] for k in times[0]}
+    return result, r

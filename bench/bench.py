@@ -101,11 +101,15 @@ def table(headers: list[str], rows: list[list[str]], markdown: bool) -> str:
     return "\n".join([fmt.format(*headers), fmt.format(*("-" * w for w in widths))] + [fmt.format(*r) for r in rows])
 
 
+def load_average() -> float:
+    """The 1-minute load average (the machine is shared; a busy one slows both sides)."""
+    return float(Path("/proc/loadavg").read_text().split()[0])
+
+
 def machine() -> str:
     cpu = next((ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
                 if ln.startswith("model name")), platform.processor())
-    load = Path("/proc/loadavg").read_text().split()[0]
-    return (f"{datetime.date.today()}, {cpu}, {os.cpu_count()} cores, load average {load} at start; "
+    return (f"{datetime.date.today()}, {cpu}, {os.cpu_count()} cores; "
             f"persp {persp_runner.persp.__version__}, numpy {np.__version__}, Python {platform.python_version()}")
 
 
@@ -128,11 +132,12 @@ def run(args: argparse.Namespace) -> dict:
             scene = scenes.build(case, args.quick)
             res = results["cases"][case] = {"triangles": len(scene.tri), "res": scene.res, "threads": {}}
             for i, t in enumerate(args.threads):
+                load = load_average()
                 print(f"{case}: {t} thread(s) ...", file=sys.stderr)
                 gl = run_llvmpipe(case, t, args, tmp, dump=i == 0)
                 results["renderers"].add(gl.pop("renderer"))
                 pt, runner = persp_runner.run_case(scene, t, args.frames, args.warmup)
-                res["threads"][t] = {"persp": pt, "llvmpipe": gl}
+                res["threads"][t] = {"persp": pt, "llvmpipe": gl, "load": load}
                 res["reuse"] = runner.reuse
                 outs = runner.outputs()
                 if i == 0:
@@ -162,13 +167,16 @@ def report(results: dict, args: argparse.Namespace) -> str:
             gl_noread = per_frame(gl, ("upload", "draw"))
             best = reused or fresh
             sec = median(best) / 1e3
-            rows.append([case, str(t), stat(reused), stat(fresh), stat(gl_full), stat(gl_noread),
-                         f"{median(best) / median(gl_full):.2f}", f"{res['triangles'] / sec / 1e6:.1f}",
-                         f"{res['covered'] / sec / 1e6:.0f}"])
+            raster = median((p["reused"] or p["fresh"])["raster"])
+            rows.append([case, str(t), stat(reused), stat(fresh), f"{raster:.1f}", stat(gl_full), stat(gl_noread),
+                         f"{median(best) / median(gl_full):.2f}", f"{res['triangles'] / sec / 1e6:.3g}",
+                         f"{res['covered'] / sec / 1e6:.3g}", f"{r['load']:.1f}"])
     out.append("Frame times in ms, median [min-max]. The ratio uses persp 'reused' (out= buffers) where "
                "persp has it, else 'fresh'; llvmpipe includes upload and readback.")
-    out.append(table(["scene", "thr", "persp reused", "persp fresh", "llvmpipe", "llvmpipe no readback",
-                      "persp/llvmpipe", "persp Mtri/s", "persp Mfrag/s"], rows, md))
+    out.append("'persp raster' is the rasterize part of the ratio's persp column (the rest is interpolate); "
+               "'load' is the 1-minute load average when the case started.")
+    out.append(table(["scene", "thr", "persp reused", "persp fresh", "persp raster", "llvmpipe", "llvmpipe no readback",
+                      "persp/llvmpipe", "persp Mtri/s", "persp Mfrag/s", "load"], rows, md))
 
     lo, hi = min(args.threads), max(args.threads)
     if lo != hi:
@@ -212,8 +220,12 @@ def report(results: dict, args: argparse.Namespace) -> str:
     low = [case for case, res in results["cases"].items() if res["check"]["id_agree"] < 0.99]
     if low:
         out.append(f"WARNING: tri_id agreement below 99% on {', '.join(low)}: the two sides may not draw the same thing.")
-    reuse = {case: res["reuse"] for case, res in results["cases"].items()}
-    out.append("persp out= support: " + ", ".join(f"{k} {'yes' if v else 'no'}" for k, v in next(iter(reuse.values())).items()))
+    reuse = [res["reuse"] for res in results["cases"].values()]
+    interp = [r["interpolate"] for r in reuse if "interpolate" in r]
+    out.append(f"persp out=: rasterize {'yes' if all(r['rasterize'] for r in reuse) else 'no'}, "
+               f"interpolate {'yes' if interp and all(interp) else 'no (a new array each frame)'}.")
+    out.append(f"Load average at the end: {load_average():.2f} (on this 2-core machine, above ~0.5 means "
+               "something else was running and the numbers are noisy).")
     return "\n".join(out)
 
 

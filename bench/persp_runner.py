@@ -35,7 +35,7 @@ class PerspRunner:
         self.textured = sample_texture is not None and scene.texture is not None
         self.frags = None
         self.attr_out = None
-        self.reuse = {"rasterize": self._supports_out_raster(), "interpolate": False}
+        self.reuse = {"rasterize": self._supports_out_raster()}
         if scene.attr is not None:
             self.reuse["interpolate"] = self._supports_out_interp()
 
@@ -72,7 +72,7 @@ class PerspRunner:
         t1 = time.perf_counter()
         attr = None
         if self.scene.attr is not None:
-            attr = self._interpolate(frags, self.attr_out if reused and self.reuse["interpolate"] else None)
+            attr = self._interpolate(frags, self.attr_out if reused and self.reuse.get("interpolate") else None)
             if self.textured:
                 attr = sample_texture(self.scene, frags, attr, self.threads)
         t2 = time.perf_counter()

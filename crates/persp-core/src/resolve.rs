@@ -1,13 +1,21 @@
 //! Stage 7, **resolve**: a tile's visibility (winner and depth per pixel) into the G-buffer.
 //!
-//! Once per covered pixel, the winner's weight planes give `q_i = b_i / w` (setup's module doc),
+//! Once per run of pixels with the same winner, its weight planes are recomputed from its corners
+//! ([`WeightPlanes::new`], the function setup uses). Once per covered pixel they give
+//! `q_i = b_i / w` (setup's module doc),
 //! then `w = 1 / sum q` (paper eq. 12) and `b_i = q_i / sum q` (eq. 16), in f64, rounded once to
 //! f32. Runs of pixels with the same winner share the planes' row parts, and the loop over a run
 //! vectorizes. Empty pixels get `tri_id = -1`, zero weights, and `+inf` depth and w.
+//!
+//! A row is resolved into a small staging buffer (in L1) and then streamed out to the image with
+//! non-temporal stores (`store`), which write the G-buffer without first reading it.
 
 use crate::binning::TILE_W;
 use crate::raster::{EMPTY, TileScratch};
-use crate::setup::WeightPlanes;
+use crate::input::ClipMesh;
+use crate::setup::{Plane, WeightPlanes};
+use crate::viewport::Viewport;
+use crate::store::Stores;
 
 /// One image row of the G-buffer, as slices of the output planes.
 pub struct GBufferRow<'a> {
@@ -24,17 +32,20 @@ pub fn resolve_row(
     cols: (i64, i64),
     tile_row: usize,
     scratch: &TileScratch,
-    weights: &[WeightPlanes],
+    cache: &mut PlaneCache,
+    mesh: &ClipMesh,
+    viewport: &Viewport,
     out: GBufferRow<'_>,
     simd: bool,
+    stores: Stores,
 ) {
     #[cfg(target_arch = "x86_64")]
     if simd && crate::simd::avx2_available() {
         // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        unsafe { resolve_row_avx2(row, cols, tile_row, scratch, weights, out) };
+        unsafe { resolve_row_avx2(row, cols, tile_row, scratch, cache, mesh, viewport, out, stores) };
         return;
     }
-    resolve_row_generic(row, cols, tile_row, scratch, weights, out);
+    resolve_row_generic(row, cols, tile_row, scratch, cache, mesh, viewport, out, stores);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -44,10 +55,13 @@ fn resolve_row_avx2(
     cols: (i64, i64),
     tile_row: usize,
     scratch: &TileScratch,
-    weights: &[WeightPlanes],
+    cache: &mut PlaneCache,
+    mesh: &ClipMesh,
+    viewport: &Viewport,
     out: GBufferRow<'_>,
+    stores: Stores,
 ) {
-    resolve_row_generic(row, cols, tile_row, scratch, weights, out);
+    resolve_row_generic(row, cols, tile_row, scratch, cache, mesh, viewport, out, stores);
 }
 
 #[inline(always)]
@@ -56,12 +70,23 @@ fn resolve_row_generic(
     cols: (i64, i64),
     tile_row: usize,
     scratch: &TileScratch,
-    weights: &[WeightPlanes],
+    cache: &mut PlaneCache,
+    mesh: &ClipMesh,
+    viewport: &Viewport,
     out: GBufferRow<'_>,
+    stores: Stores,
 ) {
     let n = (cols.1 - cols.0 + 1) as usize;
     let ids = &scratch.id[tile_row * TILE_W..][..n];
     let depths = &scratch.depth[tile_row * TILE_W..][..n];
+    let mut stage = Staging { tri_id: [0; TILE_W], bary: [[0.0; 3]; TILE_W], depth: [0.0; TILE_W], w: [0.0; TILE_W] };
+    let image = out;
+    let out = GBufferRow {
+        tri_id: &mut stage.tri_id[..n],
+        bary: &mut stage.bary[..n],
+        depth: &mut stage.depth[..n],
+        w: &mut stage.w[..n],
+    };
     let mut start = 0;
     while start < n {
         let id = ids[start];
@@ -73,10 +98,10 @@ fn resolve_row_generic(
             out.depth[run.clone()].fill(f32::INFINITY);
             out.w[run].fill(f32::INFINITY);
         } else {
-            let planes = &weights[id as usize];
+            let planes = cache.get(id, mesh, viewport);
             let r = row as f64;
-            let row_parts = planes.q.map(|p| p.row_part(r));
-            out.tri_id[run.clone()].fill(planes.parent as i32);
+            let row_parts = planes.map(|p| p.row_part(r));
+            out.tri_id[run.clone()].fill(id as i32);
             let first_col = (cols.0 + start as i64) as f64;
             for (i, ((bary, w), depth)) in out.bary[run.clone()]
                 .iter_mut()
@@ -85,7 +110,7 @@ fn resolve_row_generic(
                 .enumerate()
             {
                 let c = first_col + i as f64;
-                let q = [0, 1, 2].map(|k| planes.q[k].at(c, row_parts[k]));
+                let q = [0, 1, 2].map(|k| planes[k].at(c, row_parts[k]));
                 let inv = 1.0 / (q[0] + q[1] + q[2]);
                 *bary = q.map(|q| (q * inv) as f32);
                 *w = inv as f32;
@@ -94,4 +119,46 @@ fn resolve_row_generic(
         }
         start = end;
     }
+    stores.copy(image.tri_id, &stage.tri_id[..n]);
+    stores.copy(image.bary, &stage.bary[..n]);
+    stores.copy(image.depth, &stage.depth[..n]);
+    stores.copy(image.w, &stage.w[..n]);
+}
+
+/// The weight planes of recently seen triangles, so that a small triangle spanning several rows
+/// (or tiles) is set up once per worker rather than once per run. Entries are pure functions of
+/// the triangle, so hits and misses give the same bytes.
+pub struct PlaneCache {
+    keys: Box<[u32; PLANE_CACHE]>,
+    planes: Box<[[Plane; 3]; PLANE_CACHE]>,
+}
+
+/// Entries of a [`PlaneCache`] (direct-mapped by triangle index): 36 KiB.
+const PLANE_CACHE: usize = 512;
+
+impl Default for PlaneCache {
+    fn default() -> Self {
+        PlaneCache { keys: Box::new([EMPTY; PLANE_CACHE]), planes: Box::new([[Plane::default(); 3]; PLANE_CACHE]) }
+    }
+}
+
+impl PlaneCache {
+    #[inline]
+    fn get(&mut self, id: u32, mesh: &ClipMesh, viewport: &Viewport) -> [Plane; 3] {
+        let slot = id as usize % PLANE_CACHE;
+        if self.keys[slot] != id {
+            // Setup produced coverage for this triangle, so its planes exist (it is not edge-on).
+            self.planes[slot] = WeightPlanes::new(viewport, &mesh.corners(id as usize)).map_or([Plane::default(); 3], |p| p.q);
+            self.keys[slot] = id;
+        }
+        self.planes[slot]
+    }
+}
+
+/// One tile row of output, resolved before it is streamed to the image.
+struct Staging {
+    tri_id: [i32; TILE_W],
+    bary: [[f32; 3]; TILE_W],
+    depth: [f32; TILE_W],
+    w: [f32; TILE_W],
 }

@@ -169,14 +169,16 @@ def report(results: dict, args: argparse.Namespace) -> str:
             sec = median(best) / 1e3
             raster = median((p["reused"] or p["fresh"])["raster"])
             rows.append([case, str(t), stat(reused), stat(fresh), f"{raster:.1f}", stat(gl_full), stat(gl_noread),
-                         f"{median(best) / median(gl_full):.2f}", f"{res['triangles'] / sec / 1e6:.3g}",
+                         f"{median(best) / median(gl_full):.2f}", f"{min(best) / min(gl_full):.2f}",
+                         f"{res['triangles'] / sec / 1e6:.3g}",
                          f"{res['covered'] / sec / 1e6:.3g}", f"{r['load']:.1f}"])
     out.append("Frame times in ms, median [min-max]. The ratio uses persp 'reused' (out= buffers) where "
                "persp has it, else 'fresh'; llvmpipe includes upload and readback.")
     out.append("'persp raster' is the rasterize part of the ratio's persp column (the rest is interpolate); "
+               "'ratio of mins' is the less load-sensitive ratio of the fastest frames; "
                "'load' is the 1-minute load average when the case started.")
     out.append(table(["scene", "thr", "persp reused", "persp fresh", "persp raster", "llvmpipe", "llvmpipe no readback",
-                      "persp/llvmpipe", "persp Mtri/s", "persp Mfrag/s", "load"], rows, md))
+                      "persp/llvmpipe", "ratio of mins", "persp Mtri/s", "persp Mfrag/s", "load"], rows, md))
 
     lo, hi = min(args.threads), max(args.threads)
     if lo != hi:
@@ -187,11 +189,12 @@ def report(results: dict, args: argparse.Namespace) -> str:
                 def frame(t):
                     r = res["threads"][t][side]
                     if side == "llvmpipe":
-                        return median(per_frame(r, ("upload", "draw", "readback")))
-                    return median(per_frame(r["reused"] or r["fresh"], ("raster", "interp")))
-                sp.append(f"{frame(lo) / frame(hi):.2f}x")
+                        return per_frame(r, ("upload", "draw", "readback"))
+                    return per_frame(r["reused"] or r["fresh"], ("raster", "interp"))
+                sp.append(f"{median(frame(lo)) / median(frame(hi)):.2f}x")
+                sp.append(f"{min(frame(lo)) / min(frame(hi)):.2f}x")
             rows.append([case] + sp)
-        out += ["", f"Speed-up from {lo} to {hi} threads:", table(["scene", "persp", "llvmpipe"], rows, md)]
+        out += ["", f"Speed-up from {lo} to {hi} threads:", table(["scene", "persp", "persp by min", "llvmpipe", "llvmpipe by min"], rows, md)]
 
     if "floor" in results:
         f = results["floor"]

@@ -3,6 +3,7 @@
 
 mod convert;
 mod errors;
+mod mesh;
 mod raster;
 mod tools;
 
@@ -11,9 +12,11 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("MAX_THREADS", persp_core::threads::MAX_THREADS)?;
     m.add_class::<raster::Fragments>()?;
     m.add_function(wrap_pyfunction!(raster::rasterize, m)?)?;
     m.add_function(wrap_pyfunction!(raster::interpolate, m)?)?;
     tools::register(m)?;
+    mesh::register(m)?;
     Ok(())
 }

@@ -96,10 +96,11 @@ pub fn rasterize<'py>(
                         target.res.width()
                     )));
                 }
-                let mut tri_id = target.tri_id.bind(py).readwrite();
-                let mut bary = target.bary.bind(py).readwrite();
-                let mut depth = target.depth.bind(py).readwrite();
-                let mut w = target.w.bind(py).readwrite();
+                let writable = |e: numpy::BorrowError| PyValueError::new_err(format!("out: its arrays must be writable ({e})"));
+                let mut tri_id = target.tri_id.bind(py).try_readwrite().map_err(writable)?;
+                let mut bary = target.bary.bind(py).try_readwrite().map_err(writable)?;
+                let mut depth = target.depth.bind(py).try_readwrite().map_err(writable)?;
+                let mut w = target.w.bind(py).try_readwrite().map_err(writable)?;
                 let contiguous = |_| PyValueError::new_err("out: its arrays must stay C-contiguous");
                 let gbuf = GBufferMut {
                     tri_id: tri_id.as_slice_mut().map_err(contiguous)?,
@@ -136,7 +137,8 @@ pub fn rasterize<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (attr, frags, tri, mode, threads))]
+#[pyo3(signature = (attr, frags, tri, mode, threads, out))]
+#[allow(clippy::too_many_arguments)]
 pub fn interpolate<'py>(
     py: Python<'py>,
     attr: PyReadonlyArray2<'py, f32>,
@@ -144,34 +146,52 @@ pub fn interpolate<'py>(
     tri: Indices<'py>,
     mode: &str,
     threads: Option<usize>,
+    out: Option<Bound<'py, PyArray3<f32>>>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let mode = mode.parse::<InterpMode>().map_err(to_py)?;
     let channels = attr.shape()[1];
     let values = attr.as_slice().map_err(|_| PyValueError::new_err("attr: expected a C-contiguous array"))?;
     let attr = Attributes::new(values, channels).map_err(to_py)?;
-    let tri_id = frags.tri_id.bind(py).readonly();
-    let bary = frags.bary.bind(py).readonly();
+    let borrowed = |e: numpy::BorrowError| PyValueError::new_err(format!("frags: its arrays are in use ({e})"));
+    let tri_id = frags.tri_id.bind(py).try_readonly().map_err(borrowed)?;
+    let bary = frags.bary.bind(py).try_readonly().map_err(borrowed)?;
     let view = FragmentsRef {
         res: frags.res,
         tri_id: tri_id.as_slice().map_err(|_| PyValueError::new_err("frags.tri_id must stay C-contiguous"))?,
         bary: bytemuck::cast_slice(bary.as_slice().map_err(|_| PyValueError::new_err("frags.bary must stay C-contiguous"))?),
         triangles: &frags.triangles,
     };
-    let values = match &tri {
-        Indices::I32(t) => {
-            let t = rows::<i32, 3>(t, "tri")?;
-            py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))
-        }
-        Indices::I64(t) => {
-            let t = rows::<i64, 3>(t, "tri")?;
-            py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))
-        }
-    }
-    .map_err(to_py)?;
     let (h, w) = (frags.res.height(), frags.res.width());
-    Ok(Array3::from_shape_vec((h, w, channels), values)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?
-        .into_pyarray(py))
+    let out = match out {
+        Some(out) => {
+            if out.shape() != [h, w, channels] {
+                return Err(PyValueError::new_err(format!(
+                    "out: expected a float32 array of shape ({h}, {w}, {channels}), got {:?}",
+                    out.shape()
+                )));
+            }
+            out
+        }
+        // Zero-filled by calloc, so no page is touched twice.
+        None => PyArray3::zeros(py, [h, w, channels], false),
+    };
+    {
+        let writable = |e: numpy::BorrowError| PyValueError::new_err(format!("out: must be a writable array ({e})"));
+        let mut target = out.try_readwrite().map_err(writable)?;
+        let target = target.as_slice_mut().map_err(|_| PyValueError::new_err("out: expected a C-contiguous array"))?;
+        match &tri {
+            Indices::I32(t) => {
+                let t = rows::<i32, 3>(t, "tri")?;
+                py.detach(|| persp_core::interpolate_into(view, t, attr, mode, threads, target))
+            }
+            Indices::I64(t) => {
+                let t = rows::<i64, 3>(t, "tri")?;
+                py.detach(|| persp_core::interpolate_into(view, t, attr, mode, threads, target))
+            }
+        }
+        .map_err(to_py)?;
+    }
+    Ok(out)
 }
 
 use numpy::PyUntypedArrayMethods;

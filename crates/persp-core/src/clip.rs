@@ -89,7 +89,12 @@ impl ClipPlanes {
         }
     }
 
-    fn distance(plane: &[f64; 4], p: &[f64; 4]) -> f64 {
+    /// The six planes, in the order they are clipped against (near, far, then the guard band).
+    pub(crate) fn planes(&self) -> &[[f64; 4]; 6] {
+        &self.planes
+    }
+
+    pub(crate) fn distance(plane: &[f64; 4], p: &[f64; 4]) -> f64 {
         plane[0] * p[0] + plane[1] * p[1] + plane[2] * p[2] + plane[3] * p[3]
     }
 
@@ -160,7 +165,7 @@ fn clip_polygon(poly: &Polygon, plane: &[f64; 4]) -> Polygon {
     out
 }
 
-fn lerp(a: &ClipVertex, b: &ClipVertex, t: f64) -> ClipVertex {
+pub(crate) fn lerp(a: &ClipVertex, b: &ClipVertex, t: f64) -> ClipVertex {
     let mut v = *a;
     for k in 0..4 {
         v.pos[k] = a.pos[k] + t * (b.pos[k] - a.pos[k]);

@@ -29,8 +29,30 @@ impl Default for TileScratch {
     }
 }
 
+impl TileScratch {
+    /// Every pixel empty, at infinite depth.
+    pub fn clear(&mut self) {
+        self.depth.fill(f64::INFINITY);
+        self.id.fill(EMPTY);
+    }
+}
+
 /// Rasterizes the pieces of `bin` into the tile spanning inclusive `rows` and `cols`.
 pub fn raster_tile(
+    rows: (i64, i64),
+    cols: (i64, i64),
+    bin: &[u32],
+    coverage: &[CoverageTri],
+    scratch: &mut TileScratch,
+    simd: bool,
+) {
+    scratch.clear();
+    raster_tile_over(rows, cols, bin, coverage, scratch, simd);
+}
+
+/// [`raster_tile`] over what `scratch` already holds: pieces must beat the depths there, so a
+/// caller can seed the tile from an existing G-buffer (`lines` draws over triangles this way).
+pub fn raster_tile_over(
     rows: (i64, i64),
     cols: (i64, i64),
     bin: &[u32],
@@ -63,8 +85,6 @@ fn raster_tile_generic(
     coverage: &[CoverageTri],
     scratch: &mut TileScratch,
 ) {
-    scratch.depth.fill(f64::INFINITY);
-    scratch.id.fill(EMPTY);
     for &entry in bin {
         let piece = &coverage[(entry & !FULL) as usize];
         let full = entry & FULL != 0;

@@ -52,7 +52,7 @@ impl Plane {
         self.a * col + row_part
     }
 
-    fn scaled_sum(planes: &[Plane; 3], s: [f64; 3]) -> Plane {
+    pub(crate) fn scaled_sum(planes: &[Plane; 3], s: [f64; 3]) -> Plane {
         let mut p = Plane::default();
         for (q, s) in planes.iter().zip(s) {
             p.a += s * q.a;
@@ -160,7 +160,7 @@ impl SetupContext {
     }
 
     /// Snaps one piece and appends its coverage; returns whether it can cover any pixel.
-    fn push_piece(&self, pixel: [[f64; 2]; 3], depth: Plane, weights: u32, out: &mut SetupBatch) -> bool {
+    pub(crate) fn push_piece(&self, pixel: [[f64; 2]; 3], depth: Plane, weights: u32, out: &mut SetupBatch) -> bool {
         let mut s = pixel.map(|p| [snap(p[0]), snap(p[1])]);
         let area2 = (s[1][0] - s[0][0]) * (s[2][1] - s[0][1]) - (s[2][0] - s[0][0]) * (s[1][1] - s[0][1]);
         if area2 == 0 {

@@ -7,8 +7,9 @@
 //!   (`eps` is small enough that no event of the rule falls in `(0, eps]` for coordinates below
 //!   2^15 sub-pixel units = 128 pixels: every such event has `eps >= 2^-16`.)
 //! - [`reference_hit`]: at a pixel center, the point of the segment whose projection is closest
-//!   to the center along the segment's screen direction, found by solving one linear equation in
-//!   clip space, after clipping by interval arithmetic on `t`.
+//!   to the center along the segment's screen direction (clamped to the image of the visible
+//!   part), found by solving one linear equation in clip space, after clipping by interval
+//!   arithmetic on `t`.
 #![allow(dead_code)]
 
 use persp_core::Resolution;
@@ -130,15 +131,17 @@ pub fn reference_hit(res: Resolution, a: [f32; 4], b: [f32; 4], row: usize, col:
     let (t0, t1) = visible_range(a, b)?;
     let (p0, p1) = (to_pixel(res, lerp4(a, b, t0)), to_pixel(res, lerp4(a, b, t1)));
     let d = [p1[0] - p0[0], p1[1] - p0[1]];
-    let c = [col as f64 + 0.5, row as f64 + 0.5];
-    // (pixel(t) - c) . d = 0, times w(t) > 0: linear in t, with
-    // pixel(t) w(t) = ((x + w) W / 2, (w - y) H / 2) at t.
+    let center = [col as f64 + 0.5, row as f64 + 0.5];
+    // The closest point along d of the visible piece's image: clamped to its ends on screen.
+    let s = (((center[0] - p0[0]) * d[0] + (center[1] - p0[1]) * d[1]) / (d[0] * d[0] + d[1] * d[1])).clamp(0.0, 1.0);
+    let c = [p0[0] + s * d[0], p0[1] + s * d[1]];
+    // The segment's point that projects there: (pixel(t) - c) . d = 0, times w(t) > 0, is linear
+    // in t, with pixel(t) w(t) = ((x + w) W / 2, (w - y) H / 2) at t.
     let (wf, hf) = (res.width() as f64 / 2.0, res.height() as f64 / 2.0);
     let g = |p: [f64; 4]| ((p[0] + p[3]) * wf - c[0] * p[3]) * d[0] + ((p[3] - p[1]) * hf - c[1] * p[3]) * d[1];
     let (g0, g1) = (g(a), g(b));
     let t = (g0 / (g0 - g1)).clamp(t0, t1);
     let p = lerp4(a, b, t);
-    let s = (((c[0] - p0[0]) * d[0] + (c[1] - p0[1]) * d[1]) / (d[0] * d[0] + d[1] * d[1])).clamp(0.0, 1.0);
     Some(LineHit { t, t_affine: t0 + s * (t1 - t0), depth: p[2] / p[3], w: p[3] })
 }
 

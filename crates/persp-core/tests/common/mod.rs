@@ -156,9 +156,9 @@ pub fn compare(
         let (x, y) = pixel_ndc(res, row, col);
         let hits = hits_at(pos, tri, cull, x, y);
         let want = hits.first().map_or(-1, |h| h.tri as i32);
-        let stable = [(dx, 0.0), (-dx, 0.0), (0.0, dy), (0.0, -dy)]
-            .iter()
-            .all(|&(ox, oy)| hits_at(pos, tri, cull, x + ox, y + oy).first().map_or(-1, |h| h.tri as i32) == want);
+        let stable = [(dx, 0.0), (-dx, 0.0), (0.0, dy), (0.0, -dy)].iter().all(|&(ox, oy)| {
+            hits_at(pos, tri, cull, x + ox, y + oy).first().map_or(-1, |h| h.tri as i32) == want
+        });
         let separated = hits.len() < 2 || hits[1].depth - hits[0].depth > 1e-5;
         let got = frags.tri_id[p];
         if !(stable && separated) {

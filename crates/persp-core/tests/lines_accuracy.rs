@@ -223,8 +223,8 @@ fn wide_segments_cover_their_rectangle_with_butt_caps() {
                 let clearly_in = along > margin && along < len - margin && across < width / 2.0 - margin;
                 let clearly_out = along < -margin || along > len + margin || across > width / 2.0 + margin;
                 let got = frags.tri_id[r * 64 + c] == 0;
-                assert!(!(clearly_in && !got), "{a:?} -> {b:?} width {width}: ({r}, {c}) inside but not covered");
-                assert!(!(clearly_out && got), "{a:?} -> {b:?} width {width}: ({r}, {c}) outside but covered");
+                assert!(got || !clearly_in, "{a:?} -> {b:?} width {width}: ({r}, {c}) inside but not covered");
+                assert!(!got || !clearly_out, "{a:?} -> {b:?} width {width}: ({r}, {c}) outside but covered");
                 inside += usize::from(clearly_in);
             }
         }

@@ -13,9 +13,12 @@ fn opts1() -> RasterOptions {
     RasterOptions { threads: Some(2), ..Default::default() }
 }
 
+/// Clip-space positions, triangles and camera-space positions.
+type Grid = (Vec<[f32; 4]>, Vec<[u32; 3]>, Vec<[f64; 3]>);
+
 /// A plane tilted away from the camera (from z = -2 at the bottom to z = -12 at the top) as a
 /// grid of `n x n` quads, projected.
-fn tilted_grid(n: u32, aspect: f64) -> (Vec<[f32; 4]>, Vec<[u32; 3]>, Vec<[f64; 3]>) {
+fn tilted_grid(n: u32, aspect: f64) -> Grid {
     let mut cam = Vec::new();
     for j in 0..=n {
         for i in 0..=n {
@@ -33,12 +36,6 @@ fn tilted_grid(n: u32, aspect: f64) -> (Vec<[f32; 4]>, Vec<[u32; 3]>, Vec<[f64; 
         }
     }
     (pos, tri, cam)
-}
-
-/// Splits fragments into the planes and per-primitive data, as drawing over them needs.
-fn split(f: &mut Fragments) -> (GBufferMut<'_>, &mut TriangleData) {
-    let Fragments { tri_id, bary, depth, w, triangles, .. } = f;
-    (GBufferMut { tri_id, bary, depth, w }, triangles)
 }
 
 #[test]
@@ -67,7 +64,7 @@ fn segments_on_a_surface_show_through_with_a_bias_and_hide_behind_it() {
 
     let draw = |bias: f64| {
         let mut frags = base.clone();
-        let (gbuf, prims) = split(&mut frags);
+        let (gbuf, prims) = frags.split_mut();
         rasterize_lines_over(&segs, res, &LineOptions { depth_bias: bias, ..Default::default() }, gbuf, prims).unwrap();
         frags
     };
@@ -118,7 +115,7 @@ fn interpolation_over_a_mixed_buffer_takes_triangles_and_padded_segments() {
     let v = pos.len() as u32;
     let seg = vec![[0u32, 8], [2, 6], [v, v + 1]];
     let segs = ClipSegments::new(&all_pos, &seg).unwrap();
-    let (gbuf, prims) = split(&mut frags);
+    let (gbuf, prims) = frags.split_mut();
     rasterize_lines_over(&segs, res, &LineOptions { depth_bias: 1e-3, ..Default::default() }, gbuf, prims).unwrap();
     // An attribute linear in 3D: the camera-space position, so the exact answer is known.
     let mut attr: Vec<f32> = cam.iter().flat_map(|p| p.map(|v| v as f32)).collect();
@@ -167,7 +164,7 @@ fn wireframes_show_every_edge_pixel_of_a_surface_and_hide_edges_behind_another()
     assert_eq!(wire, want, "the wireframe of a single surface shows every edge pixel");
     // The same with a constant bias only loses pixels where the tilted surface is steep.
     let mut constant = rasterize(&mesh, res, &opts1()).unwrap();
-    let (gbuf, prims) = split(&mut constant);
+    let (gbuf, prims) = constant.split_mut();
     rasterize_lines_over(
         &ClipSegments::new(&pos, &edges).unwrap(),
         res,
@@ -206,7 +203,7 @@ fn points_over_triangles() {
     let pos = [[-1.0, -1.0, 0.5, 1.0], [3.0, -1.0, 0.5, 1.0], [-1.0, 3.0, 0.5, 1.0]];
     let mut frags = rasterize(&ClipMesh::new(&pos, &[[0u32, 1, 2]]).unwrap(), res, &opts1()).unwrap();
     let points = [[0.0, 0.0, 0.4, 1.0], [0.5, 0.5, 0.6, 1.0], [-0.5, 0.5, 0.5, 1.0]];
-    let (gbuf, prims) = split(&mut frags);
+    let (gbuf, prims) = frags.split_mut();
     rasterize_points_over(
         &points,
         res,
@@ -262,7 +259,7 @@ fn identical_bytes_for_every_thread_count_and_both_builds() {
         [lines(1.0), lines(2.5), points, wire].map(|f| (bytes(&f), f.triangles))
     };
     let want = run(1, false);
-    assert!(want[0].0.len() > 0);
+    assert!(!want[0].0.is_empty());
     for threads in [2, 3, 8] {
         for simd in [false, true] {
             let got = run(threads, simd);
@@ -297,7 +294,7 @@ fn bad_arguments_name_what_is_wrong() {
     assert!(msg(e).contains("pos: vertex 0 is not finite"));
     // Drawing over planes of the wrong size, and a wireframe over another mesh's fragments.
     let mut frags = rasterize_lines(&segs, Resolution::new(4, 4).unwrap(), &LineOptions::default()).unwrap();
-    let (gbuf, prims) = split(&mut frags);
+    let (gbuf, prims) = frags.split_mut();
     let e = rasterize_lines_over(&segs, res, &LineOptions::default(), gbuf, prims).unwrap_err();
     assert!(msg(e).starts_with("tri_id: expected 64 pixels"));
     let tri_pos = [[-1.0, -1.0, 0.0, 1.0], [1.0, -1.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]];

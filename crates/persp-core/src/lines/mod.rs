@@ -57,10 +57,12 @@ use crate::error::{Error, Result};
 use crate::fragments::{Fragments, GBufferMut, TriangleData};
 use crate::input::{Resolution, VertexIndex, validate_indices, validate_positions};
 use crate::limits::MAX_PRIMITIVES;
+use crate::setup::{ClippedPiece, SetupBatch};
 use crate::threads;
+use crate::viewport::Viewport;
 
 use raster::{Over, Target};
-use setup::{PrimBatch, PrimContext};
+use setup::{CHUNK, LinePlanes, PrimChunk, PrimContext};
 
 /// The widest line and the largest point, in pixels: keeps every corner within the fixed-point
 /// bit budget (`fixed`) next to the guard band.
@@ -174,7 +176,8 @@ fn check_bias(v: f64) -> Result<()> {
 /// ```
 pub fn rasterize_lines(segs: &ClipSegments, res: Resolution, opts: &LineOptions) -> Result<Fragments> {
     let mut frags = Fragments::zeroed(res);
-    frags.triangles = draw_segments(segs, res, opts, frags.gbuffer_mut(), Target::Clear, 0)?;
+    let (out, _) = frags.split_mut();
+    frags.triangles = draw_segments(segs, res, opts, out, Target::Clear, 0)?.into_data(segs.pos, res);
     Ok(frags)
 }
 
@@ -184,7 +187,7 @@ pub fn rasterize_lines(segs: &ClipSegments, res: Resolution, opts: &LineOptions)
 /// `prims.count() + s` (the count before the call), and its data is appended to `prims`.
 ///
 /// ```
-/// use persp_core::{ClipMesh, Fragments, GBufferMut, RasterOptions, Resolution, rasterize, lines::*};
+/// use persp_core::{ClipMesh, RasterOptions, Resolution, rasterize, lines::*};
 /// let res = Resolution::new(8, 8)?;
 /// // A triangle over the whole image at depth 0.5, and a segment lying on it along row 4, from
 /// // the center of pixel (4, 0) to that of (4, 8), just outside.
@@ -192,8 +195,8 @@ pub fn rasterize_lines(segs: &ClipSegments, res: Resolution, opts: &LineOptions)
 /// let mut frags = rasterize(&ClipMesh::new(&pos, &[[0u32, 1, 2]])?, res, &RasterOptions::default())?;
 /// let segs = ClipSegments::new(&pos, &[[3u32, 4]])?;
 /// let opts = LineOptions { depth_bias: 1e-6, ..Default::default() };
-/// let Fragments { tri_id, bary, depth, w, triangles, .. } = &mut frags;
-/// rasterize_lines_over(&segs, res, &opts, GBufferMut { tri_id, bary, depth, w }, triangles)?;
+/// let (gbuf, prims) = frags.split_mut();
+/// rasterize_lines_over(&segs, res, &opts, gbuf, prims)?;
 /// assert!((0..8).all(|col| frags.tri_id[4 * 8 + col] == 1)); // segment 0 has id 1 (+ 1 triangle)
 /// assert_eq!(frags.tri_id.iter().filter(|&&t| t == 0).count(), 64 - 8);
 /// assert_eq!(frags.triangles.count(), 2);
@@ -207,8 +210,7 @@ pub fn rasterize_lines_over(
     prims: &mut TriangleData,
 ) -> Result<()> {
     let over = Over { bias: opts.depth_bias, per_id: &[] };
-    let data = draw_segments(segs, res, opts, out, Target::Over(over), prims.count())?;
-    append(prims, data);
+    draw_segments(segs, res, opts, out, Target::Over(over), prims.count())?.append_to(prims, segs.pos);
     Ok(())
 }
 
@@ -227,7 +229,8 @@ pub fn rasterize_lines_over(
 /// ```
 pub fn rasterize_points(pos: &[[f32; 4]], res: Resolution, opts: &PointOptions) -> Result<Fragments> {
     let mut frags = Fragments::zeroed(res);
-    frags.triangles = draw_points(pos, res, opts, frags.gbuffer_mut(), Target::Clear, 0)?;
+    let (out, _) = frags.split_mut();
+    frags.triangles = draw_points(pos, res, opts, out, Target::Clear, 0)?.into_data(pos, res);
     Ok(frags)
 }
 
@@ -241,24 +244,42 @@ pub fn rasterize_points_over(
     prims: &mut TriangleData,
 ) -> Result<()> {
     let over = Over { bias: opts.depth_bias, per_id: &[] };
-    let data = draw_points(pos, res, opts, out, Target::Over(over), prims.count())?;
-    append(prims, data);
+    draw_points(pos, res, opts, out, Target::Over(over), prims.count())?.append_to(prims, pos);
     Ok(())
 }
 
-/// The per-primitive data of drawn segments or points (`vertex_w` of every one, as if the
-/// segment `[i, j]` were the triangle `[i, j, j]` and the point `i` the triangle `[i, i, i]`):
-/// interpolation needs `w` at the corners (affine mode) and the clipped pieces. Their weight
-/// planes are not the triangles' kind (segments are edge-on), so derivatives do not apply.
-fn line_data(vertex_w: Vec<[f32; 3]>, batch: PrimBatch) -> TriangleData {
-    TriangleData { vertex_w, planes: Vec::new(), clipped: batch.setup.clipped }
+/// What drawing produced besides the pixels: each primitive as a triangle (segment `[i, j]` as
+/// `[i, j, j]`, point `i` as `[i, i, i]`, so that interpolation finds the corners' `w` for affine
+/// mode), and the clipped pieces. Segments are edge-on triangles, so `TriangleData::planes_of`
+/// gives none and derivatives do not apply to them.
+struct Drawn {
+    tri: Vec<[u32; 3]>,
+    clipped: Vec<ClippedPiece>,
 }
 
-/// Appends the per-primitive data of primitives drawn after `prims`' (their ids follow).
-fn append(prims: &mut TriangleData, mut data: TriangleData) {
-    prims.vertex_w.append(&mut data.vertex_w);
-    prims.planes.append(&mut data.planes);
-    prims.clipped.append(&mut data.clipped);
+impl Drawn {
+    fn new(tri: Vec<[u32; 3]>, chunks: &[SetupBatch]) -> Self {
+        Drawn { tri, clipped: chunks.iter().flat_map(|c| c.clipped.iter().copied()).collect() }
+    }
+
+    /// The per-primitive data of a buffer of these primitives only.
+    fn into_data(self, pos: &[[f32; 4]], res: Resolution) -> TriangleData {
+        TriangleData { pos: pos.to_vec(), tri: self.tri, viewport: Viewport::new(res), clipped: self.clipped }
+    }
+
+    /// Appends to the data of the primitives drawn before (whose ids come first); `pos` are the
+    /// vertices `tri` refers to, appended too unless they are `prims.pos` already.
+    fn append_to(self, prims: &mut TriangleData, pos: &[[f32; 4]]) {
+        let offset = if prims.pos.as_slice() == pos {
+            0
+        } else {
+            let offset = prims.pos.len() as u32;
+            prims.pos.extend_from_slice(pos);
+            offset
+        };
+        prims.tri.extend(self.tri.iter().map(|t| t.map(|i| i + offset)));
+        prims.clipped.extend(self.clipped);
+    }
 }
 
 /// The first id of `count` new primitives drawn after `existing` ones, checked against the limit.
@@ -274,36 +295,28 @@ fn id_offset(existing: usize, count: usize) -> Result<u32> {
     Ok(existing as u32)
 }
 
-/// Primitives per unit of parallel setup work.
-const SETUP_CHUNK: usize = 4096;
-
-/// Sets up primitives `0..n` in parallel chunks, concatenated in order.
-fn setup_all(n: usize, one: impl Fn(usize, &mut PrimBatch) + Sync) -> PrimBatch {
-    let batches: Vec<PrimBatch> = (0..n.div_ceil(SETUP_CHUNK))
+/// Sets up primitives `0..n` in parallel chunks, in order: the chunks' coverage and their planes.
+fn setup_all(n: usize, one: impl Fn(usize, &mut PrimChunk) + Sync) -> (Vec<SetupBatch>, Vec<Vec<LinePlanes>>) {
+    (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|chunk| {
-            let mut batch = PrimBatch::default();
-            for i in chunk * SETUP_CHUNK..((chunk + 1) * SETUP_CHUNK).min(n) {
-                one(i, &mut batch);
+            let mut out = PrimChunk::new(chunk);
+            for i in chunk * CHUNK..((chunk + 1) * CHUNK).min(n) {
+                one(i, &mut out);
             }
-            batch
+            (out.setup, out.planes)
         })
-        .collect();
-    let mut all = PrimBatch::default();
-    for batch in batches {
-        all.append(batch);
-    }
-    all
+        .unzip()
 }
 
-pub(crate) fn draw_segments(
+fn draw_segments(
     segs: &ClipSegments,
     res: Resolution,
     opts: &LineOptions,
     out: GBufferMut,
     target: Target,
     existing: usize,
-) -> Result<TriangleData> {
+) -> Result<Drawn> {
     check_size("width", opts.width)?;
     check_bias(opts.depth_bias)?;
     out.check(res)?;
@@ -312,15 +325,14 @@ pub(crate) fn draw_segments(
     let pool = threads::pool(threads::thread_count(opts.threads)?)?;
     Ok(pool.install(|| {
         let planes = ClipPlanes::new(&ctx.setup.viewport);
-        let batch = setup_all(n, |s, out| {
+        let (chunks, line_planes) = setup_all(n, |s, out| {
             let [a, b] = segs.ends(s);
             if let Some(piece) = clip_segment(&planes, &a, &b) {
                 ctx.segment(s as u32, &piece, opts.width, out);
             }
         });
-        raster::draw(&batch, res.width(), res.height(), out, target, opts.simd);
-        let vertex_w = (0..n).into_par_iter().map(|s| segs.ends(s).map(|p| p[3])).map(|[a, b]| [a, b, b]).collect();
-        line_data(vertex_w, batch)
+        raster::draw(&chunks, &line_planes, res.width(), res.height(), out, target, opts.simd);
+        Drawn::new(segs.seg.iter().map(|&[i, j]| [i, j, j]).collect(), &chunks)
     }))
 }
 
@@ -331,7 +343,7 @@ fn draw_points(
     out: GBufferMut,
     target: Target,
     existing: usize,
-) -> Result<TriangleData> {
+) -> Result<Drawn> {
     validate_positions("pos", pos)?;
     check_size("size", opts.size)?;
     check_bias(opts.depth_bias)?;
@@ -340,16 +352,12 @@ fn draw_points(
     let pool = threads::pool(threads::thread_count(opts.threads)?)?;
     Ok(pool.install(|| {
         let planes = ClipPlanes::new(&ctx.setup.viewport);
-        let batch = setup_all(pos.len(), |i, out| {
+        let (chunks, point_planes) = setup_all(pos.len(), |i, out| {
             if point_visible(&planes, &pos[i]) {
                 ctx.point(i as u32, &pos[i], opts.size, out);
             }
         });
-        raster::draw(&batch, res.width(), res.height(), out, target, opts.simd);
-        TriangleData {
-            vertex_w: pos.par_iter().map(|p| [p[3]; 3]).collect(),
-            planes: batch.setup.weights,
-            clipped: Vec::new(),
-        }
+        raster::draw(&chunks, &point_planes, res.width(), res.height(), out, target, opts.simd);
+        Drawn::new((0..pos.len() as u32).map(|i| [i; 3]).collect(), &chunks)
     }))
 }

@@ -6,6 +6,8 @@
 use crate::fixed::{HALF_PIXEL, ONE_PIXEL, snap};
 use crate::setup::{Plane, SetupBatch, SetupContext};
 
+use super::setup::push_triangle;
+
 /// Pushes the two triangles of the square around `center` (continuous pixel coordinates);
 /// returns whether any can cover a pixel.
 ///
@@ -16,7 +18,7 @@ pub fn push_square(
     center: [f64; 2],
     size: f64,
     depth: Plane,
-    weights: u32,
+    id: u32,
     out: &mut SetupBatch,
 ) -> bool {
     let c = center.map(snap);
@@ -24,7 +26,7 @@ pub fn push_square(
     // Exact multiples of 1/256: setup snaps them back to the same integers.
     let px = |sub: i64| sub as f64 / ONE_PIXEL as f64;
     let (x0, x1, y0, y1) = (px(c[0] - half), px(c[0] + half), px(c[1] - half), px(c[1] + half));
-    let first = ctx.push_piece([[x0, y0], [x1, y0], [x1, y1]], depth, weights, out);
-    let second = ctx.push_piece([[x0, y0], [x1, y1], [x0, y1]], depth, weights, out);
+    let first = push_triangle(ctx, [[x0, y0], [x1, y0], [x1, y1]], depth, id, out);
+    let second = push_triangle(ctx, [[x0, y0], [x1, y1], [x0, y1]], depth, id, out);
     first | second
 }

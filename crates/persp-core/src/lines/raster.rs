@@ -12,12 +12,14 @@
 
 use rayon::prelude::*;
 
-use crate::binning::{TILE_H, TILE_W, TileGrid, bin_pieces};
+use crate::binning::{TILE_H, TILE_W, TileBins, TileGrid, bin_pieces};
 use crate::fragments::GBufferMut;
 use crate::raster::{EMPTY, TileScratch, raster_tile_over};
 use crate::resolve::GBufferRow;
 
-use super::setup::{LinePlanes, PrimBatch};
+use crate::setup::SetupBatch;
+
+use super::setup::{LinePlanes, planes_of};
 
 /// How the depth test sees what the G-buffer holds before drawing over it.
 #[derive(Debug, Clone, Copy)]
@@ -45,11 +47,22 @@ pub enum Target<'a> {
     Over(Over<'a>),
 }
 
-/// Draws the pieces of `batch` into `out` (checked to be `width * height` pixels). Tiles in
-/// parallel, one band of `TILE_H` rows per task (disjoint slices), as the triangle pipeline.
-pub fn draw(batch: &PrimBatch, width: usize, height: usize, out: GBufferMut, target: Target, simd: bool) {
+/// Draws the pieces of `batches` into `out` (checked to be `width * height` pixels); `planes`
+/// are the chunks' planes (`lines::setup::PrimChunk`). Tiles in parallel, one band of `TILE_H`
+/// rows per task (disjoint slices), as the triangle pipeline.
+pub fn draw(
+    batches: &[SetupBatch],
+    planes: &[Vec<LinePlanes>],
+    width: usize,
+    height: usize,
+    out: GBufferMut,
+    target: Target,
+    simd: bool,
+) {
     let grid = TileGrid::new(width, height);
-    let bins = bin_pieces(grid, &batch.setup.coverage);
+    let mut lists = Vec::new();
+    bin_pieces(grid, batches, &mut lists);
+    let bins = TileBins { grid, bins: &lists };
     let band = TILE_H * grid.width;
     out.tri_id
         .par_chunks_mut(band)
@@ -72,7 +85,7 @@ pub fn draw(batch: &PrimBatch, width: usize, height: usize, out: GBufferMut, tar
                         false
                     }
                 };
-                raster_tile_over(rows, cols, bin, &batch.setup.coverage, scratch, simd);
+                raster_tile_over(rows, cols, bin, batches, scratch, simd);
                 for row in rows.0..=rows.1 {
                     let local = (row - rows.0) as usize;
                     let span = local * grid.width + cols.0 as usize..local * grid.width + cols.1 as usize + 1;
@@ -87,7 +100,7 @@ pub fn draw(batch: &PrimBatch, width: usize, height: usize, out: GBufferMut, tar
                         cols,
                         &scratch.id[local * TILE_W..],
                         &scratch.depth[local * TILE_W..],
-                        &batch.planes,
+                        planes,
                         row_out,
                         clear,
                     );
@@ -126,7 +139,7 @@ fn resolve_row(
     cols: (i64, i64),
     ids: &[u32],
     depths: &[f64],
-    planes: &[LinePlanes],
+    planes: &[Vec<LinePlanes>],
     out: GBufferRow,
     clear: bool,
 ) {
@@ -141,7 +154,7 @@ fn resolve_row(
             }
             continue;
         }
-        let p = &planes[id as usize];
+        let p = planes_of(planes, id);
         let c = (cols.0 + i as i64) as f64;
         out.tri_id[i] = p.parent as i32;
         let s = p.s.at(c, p.s.row_part(r));

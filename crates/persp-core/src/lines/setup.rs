@@ -19,6 +19,7 @@
 //! ## A point's planes
 //! Constant: `q = (1 / w, 0, 0)` and `z / w`, so the weights are `(1, 0, 0)`.
 
+use crate::binning::BATCH_TRIANGLES;
 use crate::clip::ClipVertex;
 use crate::edge::Edge;
 use crate::fixed::snap;
@@ -54,26 +55,34 @@ pub struct LinePlanes {
     pub parent: u32,
 }
 
-/// What setup produced for a run of segments or points, in their order: coverage pieces (whose
-/// `weights` index `planes`) and clipped pieces in `setup` (its `weights` stay empty).
+/// What setup produced for one chunk of [`CHUNK`] segments or points, in their order: coverage
+/// pieces and clipped pieces in `setup`, and the planes of the primitives that cover pixels.
+/// A piece's `parent` is the id of its planes: `base + index in planes`.
 #[derive(Debug, Default)]
-pub struct PrimBatch {
+pub struct PrimChunk {
+    pub base: u32,
     pub setup: SetupBatch,
     pub planes: Vec<LinePlanes>,
 }
 
-impl PrimBatch {
-    /// Appends `other`, set up for primitives after `self`'s, re-pointing its pieces at their
-    /// planes' new positions.
-    pub fn append(&mut self, mut other: PrimBatch) {
-        let offset = self.planes.len() as u32;
-        self.setup.coverage.extend(other.setup.coverage.iter_mut().map(|c| {
-            c.weights += offset;
-            *c
-        }));
-        self.setup.clipped.append(&mut other.setup.clipped);
-        self.planes.append(&mut other.planes);
+/// Primitives per chunk, the unit of parallel setup work: at most two pieces each, so a chunk
+/// holds no more pieces than a triangle batch may.
+pub const CHUNK: usize = BATCH_TRIANGLES;
+
+impl PrimChunk {
+    pub fn new(chunk: usize) -> Self {
+        PrimChunk { base: (chunk * CHUNK) as u32, ..Default::default() }
     }
+
+    /// The id the next primitive's planes get.
+    fn next_id(&self) -> u32 {
+        self.base + self.planes.len() as u32
+    }
+}
+
+/// The planes with this id (`PrimChunk`).
+pub fn planes_of(chunks: &[Vec<LinePlanes>], id: u32) -> &LinePlanes {
+    &chunks[id as usize / CHUNK][id as usize % CHUNK]
 }
 
 /// The per-call constants of setup for segments and points.
@@ -92,7 +101,7 @@ impl PrimContext {
     }
 
     /// Sets up the visible `piece` of segment `seg`, `width` pixels wide (1: the diamond rule).
-    pub fn segment(&self, seg: u32, piece: &SegmentPiece, width: f64, out: &mut PrimBatch) {
+    pub fn segment(&self, seg: u32, piece: &SegmentPiece, width: f64, out: &mut PrimChunk) {
         let [a, b] = &piece.ends;
         let px = |v: &ClipVertex| self.setup.viewport.to_pixel(v.pos[0], v.pos[1], v.pos[3]);
         let (pa, pb) = (px(a), px(b));
@@ -111,11 +120,11 @@ impl PrimContext {
         ];
         let q = [0, 1].map(|i| Plane::scaled_sum(&piece_q, [a.bary[i], b.bary[i], 0.0]));
         let depth = Plane::scaled_sum(&piece_q, [a.pos[2], b.pos[2], 0.0]);
-        let weights = out.planes.len() as u32;
+        let id = out.next_id();
         let covered = if width == 1.0 {
-            self.push_diamond(pa, pb, depth, weights, &mut out.setup)
+            self.push_diamond(pa, pb, depth, id, &mut out.setup)
         } else {
-            wide::push_quad(&self.setup, pa, pb, width, depth, weights, &mut out.setup)
+            wide::push_quad(&self.setup, pa, pb, width, depth, id, &mut out.setup)
         };
         let parent = self.id_offset + seg;
         if covered && piece.clipped {
@@ -136,12 +145,11 @@ impl PrimContext {
     }
 
     /// Sets up point `point`, visible (`clip::point_visible`), as a square `size` pixels wide.
-    pub fn point(&self, point: u32, p: &[f32; 4], size: f64, out: &mut PrimBatch) {
+    pub fn point(&self, point: u32, p: &[f32; 4], size: f64, out: &mut PrimChunk) {
         let [x, y, z, w] = p.map(f64::from);
         let center = self.setup.viewport.to_pixel(x, y, w);
         let depth = Plane { a: 0.0, b: 0.0, k: z / w };
-        let weights = out.planes.len() as u32;
-        if points::push_square(&self.setup, center, size, depth, weights, &mut out.setup) {
+        if points::push_square(&self.setup, center, size, depth, out.next_id(), &mut out.setup) {
             let end = End { bary: [1.0, 0.0, 0.0], depth: depth.k as f32, w: w as f32 };
             let q = [Plane { a: 0.0, b: 0.0, k: 1.0 / w }, Plane::default()];
             // s == 0 everywhere: a point never takes an end's values.
@@ -151,7 +159,7 @@ impl PrimContext {
     }
 
     /// The diamond-rule strip of a width-1 piece, clamped to the image.
-    fn push_diamond(&self, pa: [f64; 2], pb: [f64; 2], depth: Plane, weights: u32, out: &mut SetupBatch) -> bool {
+    fn push_diamond(&self, pa: [f64; 2], pb: [f64; 2], depth: Plane, id: u32, out: &mut SetupBatch) -> bool {
         let Some(line) = diamond_line(pa.map(snap), pb.map(snap)) else { return false };
         let [r0, r1, c0, c1] = line.bbox;
         let (h, w) = (self.setup.res.height() as i64, self.setup.res.width() as i64);
@@ -160,7 +168,15 @@ impl PrimContext {
             return false;
         }
         let [e0, e1] = line.edges;
-        out.coverage.push(CoverageTri { edges: [e0, e1, ALWAYS], bbox: bbox.map(|v| v as i32), depth, weights });
+        out.coverage.push(CoverageTri { edges: [e0, e1, ALWAYS], bbox: bbox.map(|v| v as i32), depth, parent: id });
         true
     }
+}
+
+/// Snaps one triangle of a quad with the core's triangle setup (orientation, top-left rule,
+/// bounding box) and pushes it with planes `id`; returns whether it can cover a pixel center.
+pub fn push_triangle(ctx: &SetupContext, pixel: [[f64; 2]; 3], depth: Plane, id: u32, out: &mut SetupBatch) -> bool {
+    let Some(piece) = ctx.snap(pixel) else { return false };
+    out.coverage.push(piece.with(depth, id));
+    true
 }

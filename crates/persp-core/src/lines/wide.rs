@@ -12,6 +12,8 @@
 
 use crate::setup::{Plane, SetupBatch, SetupContext};
 
+use super::setup::push_triangle;
+
 /// Pushes the two triangles of the rectangle around `a`-`b` (continuous pixel coordinates, `a !=
 /// b`); returns whether any can cover a pixel.
 pub fn push_quad(
@@ -20,7 +22,7 @@ pub fn push_quad(
     b: [f64; 2],
     width: f64,
     depth: Plane,
-    weights: u32,
+    id: u32,
     out: &mut SetupBatch,
 ) -> bool {
     let d = [b[0] - a[0], b[1] - a[1]];
@@ -28,7 +30,7 @@ pub fn push_quad(
     let n = [-d[1] * scale, d[0] * scale];
     let corner = |p: [f64; 2], sign: f64| [p[0] + sign * n[0], p[1] + sign * n[1]];
     let quad = [corner(a, 1.0), corner(b, 1.0), corner(b, -1.0), corner(a, -1.0)];
-    let first = ctx.push_piece([quad[0], quad[1], quad[2]], depth, weights, out);
-    let second = ctx.push_piece([quad[0], quad[2], quad[3]], depth, weights, out);
+    let first = push_triangle(ctx, [quad[0], quad[1], quad[2]], depth, id, out);
+    let second = push_triangle(ctx, [quad[0], quad[2], quad[3]], depth, id, out);
     first | second
 }

@@ -15,11 +15,11 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::fixed::ONE_PIXEL;
-use crate::fragments::{Fragments, GBufferMut};
+use crate::fragments::Fragments;
 use crate::input::ClipMesh;
 
 use super::raster::{Over, Target};
-use super::{ClipSegments, LineOptions, append, draw_segments};
+use super::{ClipSegments, LineOptions, draw_segments};
 
 /// Bias (NDC depth) that covers the rounding of stored depths to f32: 16 ulps at depth 1.
 pub const ROUNDING_BIAS: f64 = 16.0 * f32::EPSILON as f64;
@@ -94,8 +94,7 @@ pub fn draw_wireframe(mesh: &ClipMesh, frags: &mut Fragments, opts: &LineOptions
         .collect();
     let over = Over { bias: opts.depth_bias + ROUNDING_BIAS, per_id: &per_id };
     let res = frags.res;
-    let Fragments { tri_id, bary, depth, w, .. } = frags;
-    let data = draw_segments(&segs, res, opts, GBufferMut { tri_id, bary, depth, w }, Target::Over(over), triangles)?;
-    append(&mut frags.triangles, data);
+    let (gbuf, prims) = frags.split_mut();
+    draw_segments(&segs, res, opts, gbuf, Target::Over(over), triangles)?.append_to(prims, mesh.positions());
     Ok(())
 }

@@ -1,11 +1,13 @@
 //! **Raster and resolve** of segment and point pieces. Coverage and the depth test are the core's
-//! own (`binning`, `raster::raster_tile_over`: strictly nearer wins, so ties keep the lower id);
-//! around them:
+//! own (`binning`, `raster::raster_tile_over`: the key is `z/w` rounded to f32, the stored depth,
+//! and a strictly smaller key wins, so ties keep the lower id); around them:
 //!
 //! - [`Target::Over`] seeds each tile from the G-buffer being drawn over, so the new pieces must
-//!   beat what is there: the key of an existing pixel is its stored (f32) depth plus a bias
-//!   ([`Over::bias_of`]). Tiles that no piece touches are not visited, and pixels no piece wins
-//!   keep every plane as it was.
+//!   beat what is there: the key of an existing pixel is its stored depth, which is the key its
+//!   own depth test used, plus a bias ([`Over::bias_of`]), rounded to f32 (a bias below half an
+//!   f32 step of the depth has no effect). So drawing segments over triangles decides every pixel
+//!   as drawing them all in one pass would, but for the bias. Tiles that no piece touches are not
+//!   visited, and pixels no piece wins keep every plane as it was.
 //! - Resolve, per pixel a piece won: `w = 1 / (q_0 + q_1)` (paper eq. 12) and `t = q_1 w`
 //!   (eq. 16), in f64, rounded once to f32; where the pixel center projects beyond an end of the
 //!   piece (`s` outside `[0, 1]`, `lines::setup`), that end's weights, depth and `w`.
@@ -125,7 +127,7 @@ fn seed(
         let src = local * width + cols.0 as usize;
         let dst = local * TILE_W;
         for i in 0..n {
-            scratch.depth[dst + i] = f64::from(depth[src + i]) + over.bias_of(tri_id[src + i]);
+            scratch.depth[dst + i] = (f64::from(depth[src + i]) + over.bias_of(tri_id[src + i])) as f32;
             scratch.id[dst + i] = EMPTY;
         }
     }
@@ -138,7 +140,7 @@ fn resolve_row(
     row: i64,
     cols: (i64, i64),
     ids: &[u32],
-    depths: &[f64],
+    depths: &[f32],
     planes: &[Vec<LinePlanes>],
     out: GBufferRow,
     clear: bool,
@@ -167,7 +169,7 @@ fn resolve_row(
             let q = p.q.map(|q| q.at(c, q.row_part(r)));
             let w = 1.0 / (q[0] + q[1]);
             out.bary[i] = [(q[0] * w) as f32, (q[1] * w) as f32, 0.0];
-            out.depth[i] = z as f32;
+            out.depth[i] = z;
             out.w[i] = w as f32;
         }
     }

@@ -24,8 +24,10 @@ from . import _convert
 from ._persp import Fragments, __version__
 from ._persp import interpolate as _interpolate
 from ._persp import rasterize as _rasterize
+from .lines import draw_wireframe, mesh_edges, rasterize_lines, rasterize_points
 
 __all__ = ["Fragments", "rasterize", "interpolate", "__version__"]
+__all__ += ["rasterize_lines", "rasterize_points", "draw_wireframe", "mesh_edges"]
 
 _CULL = ("none", "back", "front")
 _MODES = ("perspective", "affine", "flat")

@@ -43,3 +43,37 @@ def interpolate(
 ) -> npt.NDArray[np.float32]: ...
 def cli_main(argv: list[str]) -> int: ...
 def stream_fill(buf: npt.NDArray[np.uint8], value: int, threads: int) -> None: ...
+
+MAX_LINE_SIZE: float
+
+def rasterize_lines(
+    pos: npt.NDArray[np.float32],
+    seg: npt.NDArray[np.integer],
+    height: int,
+    width: int,
+    line_width: float,
+    depth_bias: float,
+    threads: Optional[int],
+    simd: bool,
+    over: Optional[Fragments],
+) -> Fragments: ...
+def rasterize_points(
+    pos: npt.NDArray[np.float32],
+    height: int,
+    width: int,
+    size: float,
+    depth_bias: float,
+    threads: Optional[int],
+    simd: bool,
+    over: Optional[Fragments],
+) -> Fragments: ...
+def draw_wireframe(
+    pos: npt.NDArray[np.float32],
+    tri: npt.NDArray[np.integer],
+    frags: Fragments,
+    line_width: float,
+    depth_bias: float,
+    threads: Optional[int],
+    simd: bool,
+) -> Fragments: ...
+def mesh_edges(tri: npt.NDArray[np.integer]) -> npt.NDArray[np.int64]: ...

@@ -157,7 +157,8 @@ fn wireframes_show_every_edge_pixel_of_a_surface_and_hide_edges_behind_another()
     assert_eq!(edges.len(), 6 * 7 * 2 + 36); // grid lines and one diagonal per quad
     let alone = rasterize_lines(&ClipSegments::new(&pos, &edges).unwrap(), res, &LineOptions::default()).unwrap();
     let mut frags = rasterize(&mesh, res, &opts1()).unwrap();
-    draw_wireframe(&mesh, &mut frags, &LineOptions::default()).unwrap();
+    let (gbuf, prims) = frags.split_mut();
+    draw_wireframe(&mesh, res, &LineOptions::default(), gbuf, prims).unwrap();
     let t = tri.len() as i32;
     let wire: Vec<usize> = (0..res.pixels()).filter(|&p| frags.tri_id[p] >= t).collect();
     let want: Vec<usize> = (0..res.pixels()).filter(|&p| alone.tri_id[p] >= 0).collect();
@@ -188,7 +189,8 @@ fn wireframes_show_every_edge_pixel_of_a_surface_and_hide_edges_behind_another()
     let mut frags = rasterize(&both, res, &opts1()).unwrap();
     let under: Vec<usize> = (0..res.pixels()).filter(|&p| frags.tri_id[p] >= t).collect();
     assert!(under.len() > 1000, "the front quad covers part of the image");
-    draw_wireframe(&both, &mut frags, &LineOptions::default()).unwrap();
+    let (gbuf, prims) = frags.split_mut();
+    draw_wireframe(&both, res, &LineOptions::default(), gbuf, prims).unwrap();
     let grid_edges = edges.len() as i32;
     let bt = both_tri.len() as i32;
     let hidden_grid = under.iter().filter(|&&p| (bt..bt + grid_edges).contains(&frags.tri_id[p])).count();
@@ -255,7 +257,8 @@ fn identical_bytes_for_every_thread_count_and_both_builds() {
         .unwrap();
         let mut wire =
             rasterize(&mesh, res, &RasterOptions { threads: Some(threads), simd, ..Default::default() }).unwrap();
-        draw_wireframe(&mesh, &mut wire, &LineOptions { threads: Some(threads), simd, ..Default::default() }).unwrap();
+        let (gbuf, prims) = wire.split_mut();
+        draw_wireframe(&mesh, res, &LineOptions { threads: Some(threads), simd, ..Default::default() }, gbuf, prims).unwrap();
         [lines(1.0), lines(2.5), points, wire].map(|f| (bytes(&f), f.triangles))
     };
     let want = run(1, false);
@@ -300,6 +303,7 @@ fn bad_arguments_name_what_is_wrong() {
     let tri_pos = [[-1.0, -1.0, 0.0, 1.0], [1.0, -1.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]];
     let mesh = ClipMesh::new(&tri_pos, &[[0u32, 1, 2]]).unwrap();
     let mut other = rasterize(&ClipMesh::new(&tri_pos, &[[0u32, 1, 2], [0, 2, 1]]).unwrap(), res, &opts1()).unwrap();
-    let e = draw_wireframe(&mesh, &mut other, &LineOptions::default()).unwrap_err();
+    let (gbuf, prims) = other.split_mut();
+    let e = draw_wireframe(&mesh, res, &LineOptions::default(), gbuf, prims).unwrap_err();
     assert!(msg(e).starts_with("frags: expected the fragments of this mesh's 1 triangles"));
 }

@@ -3,6 +3,7 @@
 
 mod convert;
 mod errors;
+mod lines;
 mod raster;
 mod tools;
 
@@ -16,5 +17,6 @@ fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(raster::rasterize, m)?)?;
     m.add_function(wrap_pyfunction!(raster::interpolate, m)?)?;
     tools::register(m)?;
+    lines::register(m)?;
     Ok(())
 }

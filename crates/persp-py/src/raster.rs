@@ -57,7 +57,7 @@ pub enum Indices<'py> {
     I64(PyReadonlyArray2<'py, i64>),
 }
 
-fn resolution(height: i64, width: i64) -> PyResult<Resolution> {
+pub(crate) fn resolution(height: i64, width: i64) -> PyResult<Resolution> {
     Resolution::new(height, width).map_err(to_py)
 }
 
@@ -85,54 +85,74 @@ pub fn rasterize<'py>(
     .map_err(to_py)?;
     match out {
         Some(out) => {
-            {
-                let mut target = out.borrow_mut();
-                if target.res != res {
-                    return Err(PyValueError::new_err(format!(
-                        "out: expected Fragments of resolution ({}, {}), got ({}, {})",
-                        res.height(),
-                        res.width(),
-                        target.res.height(),
-                        target.res.width()
-                    )));
-                }
-                let writable = |e: numpy::BorrowError| PyValueError::new_err(format!("out: its arrays must be writable ({e})"));
-                let mut tri_id = target.tri_id.bind(py).try_readwrite().map_err(writable)?;
-                let mut bary = target.bary.bind(py).try_readwrite().map_err(writable)?;
-                let mut depth = target.depth.bind(py).try_readwrite().map_err(writable)?;
-                let mut w = target.w.bind(py).try_readwrite().map_err(writable)?;
-                let contiguous = |_| PyValueError::new_err("out: its arrays must stay C-contiguous");
-                let gbuf = GBufferMut {
-                    tri_id: tri_id.as_slice_mut().map_err(contiguous)?,
-                    bary: bytemuck::cast_slice_mut(bary.as_slice_mut().map_err(contiguous)?),
-                    depth: depth.as_slice_mut().map_err(contiguous)?,
-                    w: w.as_slice_mut().map_err(contiguous)?,
-                };
-                let mut triangles = std::mem::replace(&mut target.triangles, TriangleData::empty(res));
-                let result = py.detach(|| persp_core::rasterize_into(&mesh, res, &opts, gbuf, &mut triangles));
-                drop((tri_id, bary, depth, w));
-                target.triangles = triangles;
-                result.map_err(to_py)?;
-            }
+            out.borrow_mut()
+                .render_into(py, res, "out", |gbuf, triangles| persp_core::rasterize_into(&mesh, res, &opts, gbuf, triangles))?;
             Ok(out.unbind())
         }
         None => {
             let frags = py.detach(|| persp_core::rasterize(&mesh, res, &opts)).map_err(to_py)?;
-            let (h, w) = (res.height(), res.width());
-            let shape_err = |e: numpy::ndarray::ShapeError| PyValueError::new_err(e.to_string());
-            let fragments = Fragments {
-                res,
-                tri_id: Array2::from_shape_vec((h, w), frags.tri_id).map_err(shape_err)?.into_pyarray(py).unbind(),
-                bary: Array3::from_shape_vec((h, w, 3), frags.bary.into_flattened())
-                    .map_err(shape_err)?
-                    .into_pyarray(py)
-                    .unbind(),
-                depth: Array2::from_shape_vec((h, w), frags.depth).map_err(shape_err)?.into_pyarray(py).unbind(),
-                w: Array2::from_shape_vec((h, w), frags.w).map_err(shape_err)?.into_pyarray(py).unbind(),
-                triangles: frags.triangles,
-            };
-            Py::new(py, fragments)
+            Py::new(py, Fragments::from_core(py, frags)?)
         }
+    }
+}
+
+impl Fragments {
+    pub(crate) fn res(&self) -> Resolution {
+        self.res
+    }
+
+    /// Moves core fragments into numpy arrays (no copy).
+    pub(crate) fn from_core(py: Python<'_>, frags: persp_core::Fragments) -> PyResult<Self> {
+        let (h, w) = (frags.res.height(), frags.res.width());
+        let shape_err = |e: numpy::ndarray::ShapeError| PyValueError::new_err(e.to_string());
+        Ok(Fragments {
+            res: frags.res,
+            tri_id: Array2::from_shape_vec((h, w), frags.tri_id).map_err(shape_err)?.into_pyarray(py).unbind(),
+            bary: Array3::from_shape_vec((h, w, 3), frags.bary.into_flattened())
+                .map_err(shape_err)?
+                .into_pyarray(py)
+                .unbind(),
+            depth: Array2::from_shape_vec((h, w), frags.depth).map_err(shape_err)?.into_pyarray(py).unbind(),
+            w: Array2::from_shape_vec((h, w), frags.w).map_err(shape_err)?.into_pyarray(py).unbind(),
+            triangles: frags.triangles,
+        })
+    }
+
+    /// Runs `render` on this buffer's planes and per-primitive data with the GIL released, after
+    /// checking that it has resolution `res`; `arg` names the buffer in messages.
+    pub(crate) fn render_into(
+        &mut self,
+        py: Python<'_>,
+        res: Resolution,
+        arg: &str,
+        render: impl FnOnce(GBufferMut<'_>, &mut TriangleData) -> persp_core::Result<()> + Send,
+    ) -> PyResult<()> {
+        if self.res != res {
+            return Err(PyValueError::new_err(format!(
+                "{arg}: expected Fragments of resolution ({}, {}), got ({}, {})",
+                res.height(),
+                res.width(),
+                self.res.height(),
+                self.res.width()
+            )));
+        }
+        let writable = |e: numpy::BorrowError| PyValueError::new_err(format!("{arg}: its arrays must be writable ({e})"));
+        let mut tri_id = self.tri_id.bind(py).try_readwrite().map_err(writable)?;
+        let mut bary = self.bary.bind(py).try_readwrite().map_err(writable)?;
+        let mut depth = self.depth.bind(py).try_readwrite().map_err(writable)?;
+        let mut w = self.w.bind(py).try_readwrite().map_err(writable)?;
+        let contiguous = |_| PyValueError::new_err(format!("{arg}: its arrays must stay C-contiguous"));
+        let gbuf = GBufferMut {
+            tri_id: tri_id.as_slice_mut().map_err(contiguous)?,
+            bary: bytemuck::cast_slice_mut(bary.as_slice_mut().map_err(contiguous)?),
+            depth: depth.as_slice_mut().map_err(contiguous)?,
+            w: w.as_slice_mut().map_err(contiguous)?,
+        };
+        let mut triangles = std::mem::replace(&mut self.triangles, TriangleData::empty(res));
+        let result = py.detach(|| render(gbuf, &mut triangles));
+        drop((tri_id, bary, depth, w));
+        self.triangles = triangles;
+        result.map_err(to_py)
     }
 }
 

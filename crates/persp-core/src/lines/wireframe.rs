@@ -15,8 +15,8 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::fixed::ONE_PIXEL;
-use crate::fragments::Fragments;
-use crate::input::ClipMesh;
+use crate::fragments::{GBufferMut, TriangleData};
+use crate::input::{ClipMesh, Resolution};
 
 use super::raster::{Over, Target};
 use super::{ClipSegments, LineOptions, draw_segments};
@@ -53,10 +53,10 @@ pub fn mesh_edges(tri: &[[u32; 3]]) -> Vec<[u32; 2]> {
         .collect()
 }
 
-/// Draws the edges of `mesh` over `frags`, its own rasterization (before any other drawing over
-/// it): edge pixels get ids `T + e` for edge `e` of [`mesh_edges`] (`T` = the mesh's triangle
-/// count), so `frags.tri_id[p] >= T` marks the wireframe. Shade the triangles first, then paint
-/// the pixels with `tri_id >= T`.
+/// Draws the edges of `mesh` over its own rasterization (planes `out` and data `prims`, before
+/// any other drawing over them): edge pixels get ids `T + e` for edge `e` of [`mesh_edges`] (`T`
+/// = the mesh's triangle count), so `tri_id >= T` marks the wireframe. Shade the triangles first,
+/// then paint the pixels with `tri_id >= T`.
 ///
 /// ```
 /// use persp_core::{ClipMesh, RasterOptions, Resolution, rasterize, lines::*};
@@ -64,19 +64,27 @@ pub fn mesh_edges(tri: &[[u32; 3]]) -> Vec<[u32; 2]> {
 /// let pos = [[-0.8, -0.8, 0.2, 1.0], [0.8, -0.8, 0.9, 2.0], [0.8, 0.8, 0.9, 2.0], [-0.8, 0.8, 0.2, 1.0]];
 /// let tri = [[0u32, 1, 2], [0, 2, 3]];
 /// let mesh = ClipMesh::new(&pos, &tri)?;
-/// let mut frags = rasterize(&mesh, Resolution::new(32, 32)?, &RasterOptions::default())?;
-/// draw_wireframe(&mesh, &mut frags, &LineOptions::default())?;
+/// let res = Resolution::new(32, 32)?;
+/// let mut frags = rasterize(&mesh, res, &RasterOptions::default())?;
+/// let (out, prims) = frags.split_mut();
+/// draw_wireframe(&mesh, res, &LineOptions::default(), out, prims)?;
 /// let wire = frags.tri_id.iter().filter(|&&t| t >= 2).count();
 /// assert!(wire > 60); // the outline and the diagonal
 /// # Ok::<(), persp_core::Error>(())
 /// ```
-pub fn draw_wireframe(mesh: &ClipMesh, frags: &mut Fragments, opts: &LineOptions) -> Result<()> {
+pub fn draw_wireframe(
+    mesh: &ClipMesh,
+    res: Resolution,
+    opts: &LineOptions,
+    out: GBufferMut,
+    prims: &mut TriangleData,
+) -> Result<()> {
     let triangles = mesh.triangles().len();
-    if frags.triangles.count() != triangles {
+    if prims.count() != triangles {
         return Err(Error::Shape {
             arg: "frags",
             expected: format!("the fragments of this mesh's {triangles} triangles"),
-            got: format!("fragments of {} primitives", frags.triangles.count()),
+            got: format!("fragments of {} primitives", prims.count()),
         });
     }
     let segs = ClipSegments { pos: mesh.positions(), seg: mesh_edges(mesh.triangles()) };
@@ -84,7 +92,7 @@ pub fn draw_wireframe(mesh: &ClipMesh, frags: &mut Fragments, opts: &LineOptions
     let per_id: Vec<f64> = (0..triangles)
         .into_par_iter()
         .map(|t| {
-            let Some(planes) = frags.triangles.planes_of(t as u32) else { return 0.0 };
+            let Some(planes) = prims.planes_of(t as u32) else { return 0.0 };
             let z = mesh.triangles()[t].map(|v| f64::from(mesh.positions()[v as usize][2]));
             // z/w = sum_i z_i q_i: its slopes per column and per row.
             let dz_dcol: f64 = (0..3).map(|i| z[i] * planes.q[i].a).sum();
@@ -93,8 +101,6 @@ pub fn draw_wireframe(mesh: &ClipMesh, frags: &mut Fragments, opts: &LineOptions
         })
         .collect();
     let over = Over { bias: opts.depth_bias + ROUNDING_BIAS, per_id: &per_id };
-    let res = frags.res;
-    let (gbuf, prims) = frags.split_mut();
-    draw_segments(&segs, res, opts, gbuf, Target::Over(over), triangles)?.append_to(prims, mesh.positions());
+    draw_segments(&segs, res, opts, out, Target::Over(over), triangles)?.append_to(prims, mesh.positions());
     Ok(())
 }

@@ -110,7 +110,9 @@ fn draw_wireframe<'py>(
     .map_err(to_py)?;
     let opts = LineOptions { width: line_width, depth_bias, threads, simd };
     let res = frags.borrow().res();
-    frags.borrow_mut().render_into(py, res, "frags", |gbuf, prims| persp_core::draw_wireframe(&mesh, res, &opts, gbuf, prims))?;
+    frags
+        .borrow_mut()
+        .render_into(py, res, "frags", |gbuf, prims| persp_core::draw_wireframe(&mesh, res, &opts, gbuf, prims))?;
     Ok(frags.unbind())
 }
 

@@ -2,7 +2,7 @@
 //!
 //! A segment is clipped with the triangles' planes ([`ClipPlanes`]: near, far, then the guard
 //! band in x and y, where fixed point would overflow), one plane after the other, cutting from
-//! the inside end towards the outside one with the triangles' own [`lerp`]. So the edge of a
+//! the inside end towards the outside one with the triangles' own `clip::lerp`. So the edge of a
 //! clipped triangle and the same edge drawn as a segment are cut at the same points, bit for bit,
 //! and a wireframe stays on its surface.
 //!

@@ -1,7 +1,7 @@
 //! **Coverage of width-1 segments**: the diamond-exit rule, exactly, in integer arithmetic.
 //!
-//! The rule, as the OpenGL specification words it (4.6 core, section 14.5.1; Direct3D 11 states
-//! the same diamond test): each pixel center `f` owns the open diamond `|x - x_f| + |y - y_f| <
+//! The rule, as the OpenGL specification words it (4.6 core, section 14.5.1; Direct3D 11's aliased
+//! lines use the same diamond-exit test with their own border conventions): each pixel center `f` owns the open diamond `|x - x_f| + |y - y_f| <
 //! 1/2`; a segment from `a` to `b` covers `f` when it meets `f`'s diamond and `b` is not inside
 //! it, both taken after moving the segment by `-(eps, eps^2)` for an infinitely small `eps`
 //! (which settles every point that lies exactly on a diamond's border). So each segment is
@@ -43,7 +43,7 @@ const R: i64 = HALF_PIXEL;
 pub struct DiamondLine {
     pub edges: [Edge; 2],
     /// Inclusive `[row_min, row_max, col_min, col_max]`, not clamped to the image. Exact along
-    /// the major axis, conservative along the other.
+    /// the major axis, within a pixel along the other.
     pub bbox: [i64; 4],
 }
 
@@ -121,10 +121,21 @@ pub fn diamond_line(a: [i64; 2], b: [i64; 2]) -> Option<DiamondLine> {
     if lo > hi {
         return None;
     }
-    let (v_min, v_max) = (a[v].min(b[v]), a[v].max(b[v]));
-    let minor = [first_center_at_or_after(v_min - 2 * R), last_center_at_or_before(v_max + 2 * R)];
+    // Along the minor axis the strip reaches less than R beyond the segment's line over the
+    // first and last major centers (the line's minor coordinate there, rounded outwards).
+    let line_at = |f: i64| {
+        let num = (f - a[u]) * dv;
+        (a[v] + floor_div(num, du), a[v] - floor_div(-num, du))
+    };
+    let (first, last) = (line_at(pixel_center(lo)), line_at(pixel_center(hi)));
+    let minor = [first_center_at_or_after(first.0.min(last.0) - R), last_center_at_or_before(first.1.max(last.1) + R)];
     let bbox = if x_major { [minor[0], minor[1], lo, hi] } else { [lo, hi, minor[0], minor[1]] };
     Some(DiamondLine { edges: [lower, upper], bbox })
+}
+
+/// `floor(n / d)` for `d != 0`.
+fn floor_div(n: i64, d: i64) -> i64 {
+    if d < 0 { (-n).div_euclid(-d) } else { n.div_euclid(d) }
 }
 
 #[cfg(test)]

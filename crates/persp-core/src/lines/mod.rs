@@ -14,7 +14,7 @@
 //!
 //! Every covered pixel gets the same [`Fragments`] planes as a triangle pixel: `tri_id` is the
 //! segment (or point) id, `bary` is `(1 - t, t, 0)` for segments and `(1, 0, 0)` for points,
-//! `depth` is `z/w` and `w` is clip-space `w`. So [`interpolate`](crate::interpolate) works on a
+//! `depth` is `z/w` and `w` is clip-space `w`. So [`interpolate`](fn@crate::interpolate) works on a
 //! segment buffer with `seg` padded to three columns, `[i, j, j]`; on a point buffer with
 //! `[i, i, i]`.
 //!

@@ -40,9 +40,63 @@ def interpolate(
     tri: npt.NDArray[np.integer],
     mode: str,
     threads: Optional[int],
+    out: Optional[npt.NDArray[np.float32]],
 ) -> npt.NDArray[np.float32]: ...
 def cli_main(argv: list[str]) -> int: ...
 def stream_fill(buf: npt.NDArray[np.uint8], value: int, threads: int) -> None: ...
+
+# --- meshes, cameras, rendering, saving (wrapped by persp/mesh.py) ---
+from typing import Any, Dict, List
+
+class Camera:
+    """World to clip; see `persp.Camera` for the documented wrapper."""
+
+    @staticmethod
+    def look_at(eye: Tuple[float, float, float], target: Tuple[float, float, float], up: Tuple[float, float, float], fov: float, ortho: Optional[float], aspect: Optional[float], near: Optional[float], far: Optional[float]) -> "Camera": ...
+    @staticmethod
+    def from_view(view: List[List[float]], fov: float, ortho: Optional[float], aspect: Optional[float], near: Optional[float], far: Optional[float]) -> "Camera": ...
+    @staticmethod
+    def from_intrinsics(fx: float, fy: float, cx: float, cy: float, width: int, height: int, extrinsics: List[List[float]], near: Optional[float], far: Optional[float]) -> "Camera": ...
+    @staticmethod
+    def fit(points: npt.NDArray[np.float32], direction: Optional[Tuple[float, float, float]], fov: float, ortho: bool, aspect: float) -> "Camera": ...
+    def project(self, points: npt.NDArray[np.float32], height: Optional[int], width: Optional[int]) -> npt.NDArray[np.float32]: ...
+    def clip_from_world(self, height: Optional[int], width: Optional[int], points: Optional[npt.NDArray[np.float32]]) -> npt.NDArray[np.float64]: ...
+    @property
+    def view_matrix(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def eye(self) -> Tuple[float, float, float]: ...
+    @property
+    def forward(self) -> Tuple[float, float, float]: ...
+    @property
+    def near(self) -> Optional[float]: ...
+    @property
+    def far(self) -> Optional[float]: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def image_size(self) -> Optional[Tuple[int, int]]: ...
+
+def load_mesh(path: str) -> Dict[str, Any]: ...
+def render(
+    positions: npt.NDArray[np.float32],
+    triangles: npt.NDArray[np.int64],
+    normals: Optional[npt.NDArray[np.float32]],
+    uvs: Optional[npt.NDArray[np.float32]],
+    colors: Optional[npt.NDArray[np.float32]],
+    material_ids: Optional[npt.NDArray[np.int64]],
+    materials: List[Tuple[str, Tuple[float, float, float, float], Optional[npt.NDArray[np.uint8]]]],
+    camera: Camera,
+    height: int,
+    width: int,
+    shade: str,
+    filter: str,
+    colormap: str,
+    legend: bool,
+    cull: str,
+    background: str,
+    threads: Optional[int],
+) -> Tuple[Dict[str, np.ndarray], Optional[Tuple[float, float]]]: ...
+def save(path: str, arrays: Dict[str, np.ndarray], several: bool) -> None: ...
 
 MAX_LINE_SIZE: float
 

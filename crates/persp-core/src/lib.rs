@@ -26,6 +26,7 @@
 //! ```
 
 pub mod binning;
+pub mod camera;
 pub mod clip;
 pub mod edge;
 pub mod error;
@@ -44,9 +45,12 @@ pub mod store;
 pub mod threads;
 pub mod viewport;
 
+pub use camera::{Camera, Projection};
 pub use error::{Error, ErrorKind, Result};
 pub use fragments::{TriangleData, Fragments, FragmentsRef, GBufferMut};
+/// The vector types of [`camera`]'s API.
+pub use glam;
 pub use input::{ClipMesh, CullMode, Resolution, VertexIndex};
-pub use interpolate::{Attributes, InterpMode, interpolate};
+pub use interpolate::{Attributes, InterpMode, interpolate, interpolate_into};
 pub use lines::{ClipSegments, LineOptions, PointOptions, draw_wireframe, mesh_edges, rasterize_lines, rasterize_lines_over, rasterize_points, rasterize_points_over};
 pub use pipeline::{RasterOptions, rasterize, rasterize_into};

@@ -4,6 +4,7 @@
 mod convert;
 mod errors;
 mod lines;
+mod mesh;
 mod raster;
 mod tools;
 
@@ -17,6 +18,7 @@ fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(raster::rasterize, m)?)?;
     m.add_function(wrap_pyfunction!(raster::interpolate, m)?)?;
     tools::register(m)?;
+    mesh::register(m)?;
     lines::register(m)?;
     Ok(())
 }

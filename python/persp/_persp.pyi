@@ -97,3 +97,37 @@ def render(
     threads: Optional[int],
 ) -> Tuple[Dict[str, np.ndarray], Optional[Tuple[float, float]]]: ...
 def save(path: str, arrays: Dict[str, np.ndarray], several: bool) -> None: ...
+
+MAX_LINE_SIZE: float
+
+def rasterize_lines(
+    pos: npt.NDArray[np.float32],
+    seg: npt.NDArray[np.integer],
+    height: int,
+    width: int,
+    line_width: float,
+    depth_bias: float,
+    threads: Optional[int],
+    simd: bool,
+    over: Optional[Fragments],
+) -> Fragments: ...
+def rasterize_points(
+    pos: npt.NDArray[np.float32],
+    height: int,
+    width: int,
+    size: float,
+    depth_bias: float,
+    threads: Optional[int],
+    simd: bool,
+    over: Optional[Fragments],
+) -> Fragments: ...
+def draw_wireframe(
+    pos: npt.NDArray[np.float32],
+    tri: npt.NDArray[np.integer],
+    frags: Fragments,
+    line_width: float,
+    depth_bias: float,
+    threads: Optional[int],
+    simd: bool,
+) -> Fragments: ...
+def mesh_edges(tri: npt.NDArray[np.integer]) -> npt.NDArray[np.int64]: ...

@@ -35,8 +35,30 @@ impl Default for TileScratch {
     }
 }
 
+impl TileScratch {
+    /// Every pixel empty, at infinite depth.
+    pub fn clear(&mut self) {
+        self.depth.fill(f32::INFINITY);
+        self.id.fill(EMPTY);
+    }
+}
+
 /// Rasterizes the pieces of `bin` into the tile spanning inclusive `rows` and `cols`.
 pub fn raster_tile(
+    rows: (i64, i64),
+    cols: (i64, i64),
+    bin: &[u32],
+    batches: &[SetupBatch],
+    scratch: &mut TileScratch,
+    simd: bool,
+) {
+    scratch.clear();
+    raster_tile_over(rows, cols, bin, batches, scratch, simd);
+}
+
+/// [`raster_tile`] over what `scratch` already holds: pieces must beat the depths there, so a
+/// caller can seed the tile from an existing G-buffer (`lines` draws over triangles this way).
+pub fn raster_tile_over(
     rows: (i64, i64),
     cols: (i64, i64),
     bin: &[u32],
@@ -69,8 +91,6 @@ fn raster_tile_generic(
     batches: &[SetupBatch],
     scratch: &mut TileScratch,
 ) {
-    scratch.depth.fill(f32::INFINITY);
-    scratch.id.fill(EMPTY);
     for (k, &entry) in bin.iter().enumerate() {
         // Pieces are scattered through memory (a bin lists every fourth, every hundredth...):
         // fetch the one a few entries ahead while this one is rasterized.

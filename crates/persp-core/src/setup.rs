@@ -53,7 +53,7 @@ impl Plane {
         self.a * col + row_part
     }
 
-    fn scaled_sum(planes: &[Plane; 3], s: [f64; 3]) -> Plane {
+    pub(crate) fn scaled_sum(planes: &[Plane; 3], s: [f64; 3]) -> Plane {
         let mut p = Plane::default();
         for (q, s) in planes.iter().zip(s) {
             p.a += s * q.a;
@@ -199,7 +199,7 @@ impl SetupContext {
     }
 
     /// Snaps one piece; `None` if it can cover no pixel center.
-    fn snap(&self, pixel: [[f64; 2]; 3]) -> Option<SnappedPiece> {
+    pub(crate) fn snap(&self, pixel: [[f64; 2]; 3]) -> Option<SnappedPiece> {
         let mut s = pixel.map(|p| [snap(p[0]), snap(p[1])]);
         let (w, h) = (self.res.width() as i64, self.res.height() as i64);
         let min = |k: usize| s[0][k].min(s[1][k]).min(s[2][k]);
@@ -226,13 +226,13 @@ impl SetupContext {
 }
 
 /// A piece's coverage before its depth plane is known.
-struct SnappedPiece {
+pub(crate) struct SnappedPiece {
     edges: [Edge; 3],
     bbox: [i32; 4],
 }
 
 impl SnappedPiece {
-    fn with(self, depth: Plane, parent: u32) -> CoverageTri {
+    pub(crate) fn with(self, depth: Plane, parent: u32) -> CoverageTri {
         CoverageTri { edges: self.edges, bbox: self.bbox, depth, parent }
     }
 }

@@ -3,6 +3,7 @@
 
 mod convert;
 mod errors;
+mod lines;
 mod mesh;
 mod raster;
 mod tools;
@@ -18,5 +19,6 @@ fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(raster::interpolate, m)?)?;
     tools::register(m)?;
     mesh::register(m)?;
+    lines::register(m)?;
     Ok(())
 }

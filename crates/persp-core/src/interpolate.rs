@@ -141,24 +141,34 @@ pub fn interpolate_into<I: VertexIndex>(
     pool.install(|| {
         out.par_chunks_mut(width * c).enumerate().for_each(|(row, out_row)| {
             let ids = &frags.tri_id[row * width..][..width];
-            for (col, (value, &t)) in out_row.chunks_exact_mut(c).zip(ids).enumerate() {
+            let bary = &frags.bary[row * width..][..width];
+            // Runs of pixels of one triangle share its three attribute rows.
+            let mut start = 0;
+            while start < width {
+                let t = ids[start];
+                let end = start + ids[start..].iter().position(|&v| v != t).unwrap_or(width - start);
+                let values = out_row[start * c..end * c].chunks_exact_mut(c);
                 if t < 0 {
-                    value.fill(0.0);
+                    out_row[start * c..end * c].fill(0.0);
+                    start = end;
                     continue;
                 }
                 let [i0, i1, i2] = tri[t as usize];
-                let w = match mode {
-                    InterpMode::Flat => {
-                        value.copy_from_slice(attr.row(i0));
-                        continue;
+                let (a0, a1, a2) = (attr.row(i0), attr.row(i1), attr.row(i2));
+                for (col, value) in (start..end).zip(values) {
+                    let w = match mode {
+                        InterpMode::Flat => {
+                            value.copy_from_slice(a0);
+                            continue;
+                        }
+                        InterpMode::Perspective => bary[col],
+                        InterpMode::Affine => affine_weights(frags, t as u32, row * width + col, row, col),
+                    };
+                    for (((o, x0), x1), x2) in value.iter_mut().zip(a0).zip(a1).zip(a2) {
+                        *o = w[0] * x0 + w[1] * x1 + w[2] * x2;
                     }
-                    InterpMode::Perspective => frags.bary[row * width + col],
-                    InterpMode::Affine => affine_weights(frags, t as u32, row * width + col, row, col),
-                };
-                let rows = value.iter_mut().zip(attr.row(i0)).zip(attr.row(i1)).zip(attr.row(i2));
-                for (((o, a0), a1), a2) in rows {
-                    *o = w[0] * a0 + w[1] * a1 + w[2] * a2;
                 }
+                start = end;
             }
         });
     });

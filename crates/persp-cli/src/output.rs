@@ -1,11 +1,9 @@
-//! Writing images: to a temporary file beside the target, then renamed, so a failed run never
-//! leaves a half-written file.
+//! Figures drawn by the CLI itself (the demo's panels and labels), written through `persp_io`.
 
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use persp_io::{Array, ArrayData};
 
 /// An 8-bit RGB image, row-major, row 0 on top.
 pub struct Rgb8 {
@@ -35,25 +33,10 @@ impl Rgb8 {
     }
 }
 
-/// Writes `image` as a PNG at `path`, atomically.
+/// Writes `image` as an 8-bit RGB PNG at `path` (through `persp_io`, which writes to a
+/// temporary file and renames it).
 pub fn write_png(path: &Path, image: &Rgb8) -> Result<()> {
-    let tmp = path.with_file_name(format!(
-        ".{}.tmp-{}",
-        path.file_name().and_then(|n| n.to_str()).unwrap_or("out"),
-        std::process::id()
-    ));
-    let write = || -> Result<()> {
-        let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-        let mut encoder = png::Encoder::new(BufWriter::new(file), image.width as u32, image.height as u32);
-        encoder.set_color(png::ColorType::Rgb);
-        encoder.set_depth(png::BitDepth::Eight);
-        let mut writer = encoder.write_header()?;
-        writer.write_image_data(image.data.as_flattened())?;
-        writer.finish()?;
-        std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
-        Ok(())
-    };
-    write().inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })
+    let data = ArrayData::U8(image.data.as_flattened().to_vec());
+    let array = Array::new("image", vec![image.height, image.width, 3], data)?;
+    persp_io::save_array(path, &array).with_context(|| format!("cannot write {}", path.display()))
 }

@@ -22,6 +22,7 @@ use crate::demo::parse_size;
 ///   persp render room.obj -o cv.png --size 640x480 --intrinsics 525,525,319.5,239.5 --extrinsics 1,0,0,0,0,-1,0,0,0,0,-1,3
 ///   persp render part.stl -o depth.png --shade depth --gbuffer gbuf.npz
 ///   persp render model.obj -o turn.png --orbit 36 --background transparent
+///   persp render model.obj -o wire.png --shade lambert --wireframe
 ///   persp render model.obj -o view.exr --cameras cams.json
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
@@ -89,6 +90,12 @@ pub struct Args {
     /// white, black, transparent, #rrggbb or r,g,b in 0..1.
     #[arg(long, default_value = "white")]
     background: Background,
+    /// Draw the mesh's edges over the image (depth-tested: hidden edges stay hidden).
+    #[arg(long)]
+    wireframe: bool,
+    /// The wireframe's color r,g,b in 0..1.
+    #[arg(long, default_value = "0.05,0.05,0.05", value_parser = parse_rgb)]
+    wire_color: [f32; 3],
     /// Worker threads (default: PERSP_NUM_THREADS, else all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -137,6 +144,7 @@ pub fn run(args: Args) -> Result<()> {
         cull: args.cull,
         background: args.background,
         threads: args.threads,
+        wireframe: args.wireframe.then_some(args.wire_color),
     };
     let n = cameras.len();
     let bar = (n > 2).then(|| {
@@ -230,5 +238,14 @@ mod tests {
         assert_eq!(m.transform_point3(DVec3::ZERO), DVec3::new(4.0, 5.0, 6.0));
         assert_eq!(m.transform_vector3(DVec3::Y), DVec3::NEG_Y);
         assert!(parse_extrinsics("1,2,3").unwrap_err().contains("got 3"));
+    }
+}
+
+/// Parses `r,g,b` with components in 0..1.
+fn parse_rgb(s: &str) -> Result<[f32; 3], String> {
+    let parts: Vec<f32> = s.split(',').map(|p| p.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| format!("expected r,g,b, got {s:?}"))?;
+    match parts[..] {
+        [r, g, b] if [r, g, b].iter().all(|c| (0.0..=1.0).contains(c)) => Ok([r, g, b]),
+        _ => Err(format!("expected three components in 0..1 as r,g,b, got {s:?}")),
     }
 }

@@ -3,6 +3,7 @@
 
 use persp_core::{
     Attributes, Camera, ClipMesh, CullMode, InterpMode, RasterOptions, Resolution, interpolate,
+    lines::{LineOptions, draw_wireframe},
     rasterize,
 };
 
@@ -87,6 +88,10 @@ pub struct RenderOptions {
     pub cull: CullMode,
     pub background: Background,
     pub threads: Option<usize>,
+    /// Draw the mesh's edges over the image in this RGB color (`persp_core::lines::draw_wireframe`:
+    /// depth-tested against the surface with a per-triangle slope bias, so edges on the visible
+    /// surface show and edges behind it stay hidden).
+    pub wireframe: Option<[f32; 3]>,
 }
 
 /// A shaded image and the G-buffer behind it.
@@ -133,7 +138,8 @@ pub fn render(
         threads: opts.threads,
         ..RasterOptions::default()
     };
-    let frags = rasterize(&ClipMesh::new(&clip, tri)?, res, &raster)?;
+    let clip_mesh = ClipMesh::new(&clip, tri)?;
+    let frags = rasterize(&clip_mesh, res, &raster)?;
     let interp = |values: &[f32], channels: usize| -> Result<Vec<f32>> {
         Ok(interpolate(
             frags.view(),
@@ -202,6 +208,18 @@ pub fn render(
             height: h,
         }
         .depth_legend(near, far, shade::color::viridis);
+    }
+    if let Some(color) = opts.wireframe {
+        let mut wire = frags.clone();
+        let (out, prims) = wire.split_mut();
+        let lines = LineOptions { threads: opts.threads, ..LineOptions::default() };
+        draw_wireframe(&clip_mesh, res, &lines, out, prims)?;
+        let triangles = tri.len() as i32;
+        for (px, &id) in rgba.chunks_exact_mut(4).zip(&wire.tri_id) {
+            if id >= triangles {
+                px.copy_from_slice(&[color[0], color[1], color[2], 1.0]);
+            }
+        }
     }
     let image = composite(rgba, h, w, opts.background)?;
     let f32s = |name: &str, c: usize, v: Vec<f32>| {

@@ -278,3 +278,43 @@ fn uv_shading_without_uvs_is_an_error() {
             .contains("\"uv\" needs texture coordinates")
     );
 }
+
+#[test]
+fn the_wireframe_follows_the_edges_and_only_them() {
+    // A square facing the camera (a = 0): its outline and diagonal, projected here with the same
+    // pinhole formula as `hit`, are the only places the wireframe may paint.
+    let (mesh, _) = tilted_square(1.0, 0.0);
+    let red = [1.0, 0.0, 0.0];
+    let plain = run(&mesh, RenderOptions { shade: Shade::Albedo, ..Default::default() });
+    let wired = run(&mesh, RenderOptions { shade: Shade::Albedo, wireframe: Some(red), ..Default::default() });
+    let (a, b) = (f32s(&plain.image), f32s(&wired.image));
+    let c = plain.image.shape()[2];
+    let t = (0.5 * FOV.to_radians()).tan();
+    let to_px = |x: f64, y: f64| {
+        let (nx, ny) = (x / (EYE.z * t), y / (EYE.z * t));
+        ((nx + 1.0) * N as f64 / 2.0, (1.0 - ny) * N as f64 / 2.0)
+    };
+    let corners = [to_px(-1.0, -1.0), to_px(1.0, -1.0), to_px(1.0, 1.0), to_px(-1.0, 1.0)];
+    let edges = [(0, 1), (1, 2), (2, 3), (3, 0), (0, 2)];
+    let dist = |p: (f64, f64), (i, j): (usize, usize)| {
+        let (q0, q1) = (corners[i], corners[j]);
+        let (dx, dy) = (q1.0 - q0.0, q1.1 - q0.1);
+        let s = (((p.0 - q0.0) * dx + (p.1 - q0.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+        ((p.0 - q0.0 - s * dx).powi(2) + (p.1 - q0.1 - s * dy).powi(2)).sqrt()
+    };
+    let mut painted = 0;
+    for p in 0..N * N {
+        let (wa, wb) = (&a[p * c..p * c + 3], &b[p * c..p * c + 3]);
+        if wb == red && wa != red {
+            painted += 1;
+            let center = ((p % N) as f64 + 0.5, (p / N) as f64 + 0.5);
+            let near = edges.iter().map(|&e| dist(center, e)).fold(f64::INFINITY, f64::min);
+            assert!(near <= 1.0, "pixel {p} painted {near:.2} px from every edge");
+        } else {
+            assert_eq!(wa, wb, "pixel {p} changed but not to the wire color");
+        }
+    }
+    // The outline and the diagonal are each at least as many pixels as they are long.
+    let side = corners[1].0 - corners[0].0;
+    assert!(painted as f64 >= 3.0 * side, "only {painted} wire pixels for sides of {side:.1} px");
+}

@@ -182,6 +182,7 @@ fn render<'py>(
         cull: parse::<CullMode, _>(cull)?,
         background: parse::<Background, _>(background)?,
         threads,
+        wireframe: None,
     };
     let cam = camera.resolve(persp_io::views::sphere(&mesh))?;
     let out = py.detach(|| persp_io::render(&mesh, &cam, res, &opts)).map_err(io_to_py)?;

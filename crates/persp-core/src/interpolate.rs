@@ -18,6 +18,7 @@ use crate::error::{Error, Result};
 use crate::fragments::FragmentsRef;
 use crate::input::{VertexIndex, validate_indices};
 use crate::setup::ClippedPiece;
+use crate::store::{self, Stores};
 use crate::threads;
 
 /// How attributes vary across a triangle's image.
@@ -95,12 +96,12 @@ pub fn interpolate<I: VertexIndex>(
     threads: Option<usize>,
 ) -> Result<Vec<f32>> {
     let mut out = zeroed_output(frags.res.pixels(), attr.channels)?;
-    interpolate_into(frags, tri, attr, mode, threads, &mut out)?;
+    run(frags, tri, attr, mode, threads, &mut out, Stores::Cached)?;
     Ok(out)
 }
 
 /// [`interpolate`] into an existing `(H, W, C)` buffer (every value is written), so that repeated
-/// frames reuse its memory.
+/// frames reuse its memory; written with streaming stores (`store`), as `rasterize_into` does.
 pub fn interpolate_into<I: VertexIndex>(
     frags: FragmentsRef,
     tri: &[[I; 3]],
@@ -108,6 +109,18 @@ pub fn interpolate_into<I: VertexIndex>(
     mode: InterpMode,
     threads: Option<usize>,
     out: &mut [f32],
+) -> Result<()> {
+    run(frags, tri, attr, mode, threads, out, Stores::Streaming)
+}
+
+fn run<I: VertexIndex>(
+    frags: FragmentsRef,
+    tri: &[[I; 3]],
+    attr: Attributes,
+    mode: InterpMode,
+    threads: Option<usize>,
+    out: &mut [f32],
+    stores: Stores,
 ) -> Result<()> {
     // Indices beyond `attr`'s rows: `attr` is what is short (the same `tri` was rasterized).
     let tri = validate_indices("attr", "triangle", tri, attr.vertices())?;
@@ -138,41 +151,84 @@ pub fn interpolate_into<I: VertexIndex>(
         });
     }
     let pool = threads::pool(threads::thread_count(threads)?)?;
-    pool.install(|| {
-        out.par_chunks_mut(width * c).enumerate().for_each(|(row, out_row)| {
-            let ids = &frags.tri_id[row * width..][..width];
-            let bary = &frags.bary[row * width..][..width];
-            // Runs of pixels of one triangle share its three attribute rows.
-            let mut start = 0;
-            while start < width {
-                let t = ids[start];
-                let end = start + ids[start..].iter().position(|&v| v != t).unwrap_or(width - start);
-                let values = out_row[start * c..end * c].chunks_exact_mut(c);
-                if t < 0 {
-                    out_row[start * c..end * c].fill(0.0);
-                    start = end;
-                    continue;
-                }
-                let [i0, i1, i2] = tri[t as usize];
-                let (a0, a1, a2) = (attr.row(i0), attr.row(i1), attr.row(i2));
-                for (col, value) in (start..end).zip(values) {
-                    let w = match mode {
-                        InterpMode::Flat => {
-                            value.copy_from_slice(a0);
-                            continue;
-                        }
-                        InterpMode::Perspective => bary[col],
-                        InterpMode::Affine => affine_weights(frags, t as u32, row * width + col, row, col),
-                    };
-                    for (((o, x0), x1), x2) in value.iter_mut().zip(a0).zip(a1).zip(a2) {
-                        *o = w[0] * x0 + w[1] * x1 + w[2] * x2;
-                    }
-                }
-                start = end;
-            }
-        });
+    let rows = Rows { frags, tri: &tri, attr, mode };
+    pool.install(|| match stores {
+        Stores::Cached => out.par_chunks_mut(width * c).enumerate().for_each(|(row, dst)| rows.fill(row, dst)),
+        Stores::Streaming => {
+            out.par_chunks_mut(width * c).enumerate().for_each_init(
+                || vec![0.0f32; width * c],
+                |stage, (row, dst)| {
+                    rows.fill(row, stage);
+                    stores.copy(dst, stage);
+                },
+            );
+            store::fence();
+        }
     });
     Ok(())
+}
+
+/// What every output row is computed from.
+struct Rows<'a> {
+    frags: FragmentsRef<'a>,
+    tri: &'a [[u32; 3]],
+    attr: Attributes<'a>,
+    mode: InterpMode,
+}
+
+impl Rows<'_> {
+    /// Writes image row `row` (`width * channels` values) into `dst`.
+    fn fill(&self, row: usize, dst: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::avx2_available() {
+            // SAFETY: the CPU supports AVX2 (checked at run time just above).
+            return unsafe { self.fill_avx2(row, dst) };
+        }
+        self.fill_generic(row, dst);
+    }
+
+    /// The same code compiled for AVX2 (no FMA, so the same bytes).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn fill_avx2(&self, row: usize, dst: &mut [f32]) {
+        self.fill_generic(row, dst);
+    }
+
+    #[inline(always)]
+    fn fill_generic(&self, row: usize, out_row: &mut [f32]) {
+        let Rows { frags, tri, attr, mode } = *self;
+        let (width, c) = (frags.res.width(), attr.channels);
+        let ids = &frags.tri_id[row * width..][..width];
+        let bary = &frags.bary[row * width..][..width];
+        // Runs of pixels of one triangle share its three attribute rows.
+        let mut start = 0;
+        while start < width {
+            let t = ids[start];
+            let end = start + ids[start..].iter().position(|&v| v != t).unwrap_or(width - start);
+            let values = out_row[start * c..end * c].chunks_exact_mut(c);
+            if t < 0 {
+                out_row[start * c..end * c].fill(0.0);
+                start = end;
+                continue;
+            }
+            let [i0, i1, i2] = tri[t as usize];
+            let (a0, a1, a2) = (attr.row(i0), attr.row(i1), attr.row(i2));
+            for (col, value) in (start..end).zip(values) {
+                let w = match mode {
+                    InterpMode::Flat => {
+                        value.copy_from_slice(a0);
+                        continue;
+                    }
+                    InterpMode::Perspective => bary[col],
+                    InterpMode::Affine => affine_weights(frags, t as u32, row * width + col, row, col),
+                };
+                for (((o, x0), x1), x2) in value.iter_mut().zip(a0).zip(a1).zip(a2) {
+                    *o = w[0] * x0 + w[1] * x1 + w[2] * x2;
+                }
+            }
+            start = end;
+        }
+    }
 }
 
 /// A zero-filled `pixels * channels` output, or an error if it cannot be allocated (a huge

@@ -182,25 +182,30 @@ pub fn interpolate<'py>(
         triangles: &frags.triangles,
     };
     let (h, w) = (frags.res.height(), frags.res.width());
-    let out = match out {
-        Some(out) => {
-            if out.shape() != [h, w, channels] {
-                return Err(PyValueError::new_err(format!(
-                    "out: expected a float32 array of shape ({h}, {w}, {channels}), got {:?}",
-                    out.shape()
-                )));
+    let Some(out) = out else {
+        // A fresh output: calloc'd by the core (ordinary stores suit fresh pages), moved into
+        // numpy without a copy; an impossible size is a MemoryError, not an abort.
+        let values = match &tri {
+            Indices::I32(t) => {
+                let t = rows::<i32, 3>(t, "tri")?;
+                py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))
             }
-            out
+            Indices::I64(t) => {
+                let t = rows::<i64, 3>(t, "tri")?;
+                py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))
+            }
         }
-        // numpy.zeros: calloc'd, so no page is touched twice, and a failed allocation raises
-        // MemoryError (rust-numpy's `zeros` would panic on it).
-        None => py
-            .import("numpy")?
-            .getattr("zeros")?
-            .call1(((h, w, channels), "float32"))?
-            .cast_into::<PyArray3<f32>>()
-            .map_err(|e| PyValueError::new_err(e.to_string()))?,
+        .map_err(to_py)?;
+        return Ok(Array3::from_shape_vec((h, w, channels), values)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?
+            .into_pyarray(py));
     };
+    if out.shape() != [h, w, channels] {
+        return Err(PyValueError::new_err(format!(
+            "out: expected a float32 array of shape ({h}, {w}, {channels}), got {:?}",
+            out.shape()
+        )));
+    }
     {
         let writable = |e: numpy::BorrowError| PyValueError::new_err(format!("out: must be a writable array ({e})"));
         let mut target = out.try_readwrite().map_err(writable)?;

@@ -27,6 +27,7 @@
 
 pub mod binning;
 pub mod clip;
+pub mod derivatives;
 pub mod edge;
 pub mod error;
 pub mod fixed;
@@ -39,11 +40,14 @@ pub mod raster;
 pub mod resolve;
 pub mod setup;
 pub mod simd;
+pub mod texture;
 pub mod threads;
 pub mod viewport;
 
+pub use derivatives::{Interpolated, interpolate_with_derivatives};
 pub use error::{Error, ErrorKind, Result};
 pub use fragments::{TriangleData, Fragments, FragmentsRef, GBufferMut};
 pub use input::{ClipMesh, CullMode, Resolution, VertexIndex};
 pub use interpolate::{Attributes, InterpMode, interpolate};
 pub use pipeline::{RasterOptions, rasterize, rasterize_into};
+pub use texture::{ColorSpace, Filter, Sampler, Texture, Wrap};

@@ -1,0 +1,242 @@
+//! Filtering: a texture read at texture coordinates, as OpenGL 4.6 section 8.14 defines it.
+//!
+//! | [`Filter`] | OpenGL equivalent | levels |
+//! |------------|-------------------|--------|
+//! | `Nearest` | `GL_NEAREST` (min and mag) | 0 |
+//! | `Bilinear` | `GL_LINEAR` (min and mag) | 0 |
+//! | `Trilinear` | `GL_LINEAR_MIPMAP_LINEAR`, mag `GL_LINEAR` | all, by [`lod::isotropic_lod`] |
+//! | `Anisotropic` | the above with `EXT_texture_filter_anisotropic` | all, by [`lod::anisotropic_footprint`] |
+//!
+//! - Nearest: texel `(floor(u W), floor(v H))`. Linear: `x = u W - 1/2`, `i0 = floor(x)`,
+//!   `alpha = frac(x)`, the four texels `i0, i0 + 1` by `j0, j0 + 1` blended (eq. 8.11); each
+//!   index goes through the [`Wrap`] mode of its axis first.
+//! - Trilinear: `lambda <= 0` is magnification (level 0); otherwise `lambda` is clamped to the
+//!   last level `q`, and levels `floor(lambda)` and `floor(lambda) + 1` are blended by
+//!   `frac(lambda)`.
+//! - Anisotropic: `N` trilinear probes at the footprint's `lambda`, spread evenly over the pixel
+//!   footprint along its major axis, averaged (the extension's reference formula).
+//! - Without derivatives the footprint is zero, so every filter reads level 0 (as GLSL's
+//!   `textureLod(t, uv, 0)`).
+//!
+//! Coordinates are turned into texel indices in f64, so repeat-wrapped coordinates far from
+//! `[0, 1]` keep their sub-texel position. No sample allocates.
+
+use rayon::prelude::*;
+
+use super::lod::{anisotropic_footprint, isotropic_lod};
+use super::{Level, Texture, Wrap};
+use crate::error::{Error, Result};
+use crate::threads;
+
+/// How a texture is filtered (module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Filter {
+    Nearest,
+    Bilinear,
+    #[default]
+    Trilinear,
+    Anisotropic,
+}
+
+impl std::str::FromStr for Filter {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "nearest" => Ok(Filter::Nearest),
+            "bilinear" => Ok(Filter::Bilinear),
+            "trilinear" => Ok(Filter::Trilinear),
+            "anisotropic" => Ok(Filter::Anisotropic),
+            _ => Err(Error::argument(
+                "filter",
+                format!("expected \"nearest\", \"bilinear\", \"trilinear\" or \"anisotropic\", got {s:?}"),
+            )),
+        }
+    }
+}
+
+/// The largest anisotropy accepted (16 probes, as common GPUs).
+pub const MAX_ANISOTROPY: u32 = 16;
+
+/// The sampler state: filter, wrap mode per axis (`[u, v]`), border color (linear, the first
+/// `channels` components are used), and the anisotropy limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sampler {
+    pub filter: Filter,
+    pub wrap: [Wrap; 2],
+    pub border: [f32; 4],
+    pub max_anisotropy: u32,
+}
+
+impl Default for Sampler {
+    fn default() -> Self {
+        Sampler { filter: Filter::Trilinear, wrap: [Wrap::Repeat; 2], border: [0.0; 4], max_anisotropy: MAX_ANISOTROPY }
+    }
+}
+
+impl Sampler {
+    /// Checks the anisotropy limit and the border color.
+    pub fn check(&self) -> Result<()> {
+        if !(1..=MAX_ANISOTROPY).contains(&self.max_anisotropy) {
+            return Err(Error::argument(
+                "max_anisotropy",
+                format!("must be between 1 and {MAX_ANISOTROPY}, got {}", self.max_anisotropy),
+            ));
+        }
+        if let Some(i) = self.border.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite { arg: "border", what: "component", index: i, value: format!("{}", self.border[i]) });
+        }
+        Ok(())
+    }
+}
+
+/// Samples `tex` at every coordinate of `uv`, with the per-pixel derivatives `(uv_dx, uv_dy)` if
+/// given (module doc). Returns `uv.len() * tex.channels()` linear values.
+///
+/// ```
+/// use persp_core::texture::{ColorSpace, Filter, Sampler, Texture, Wrap, sample};
+/// // A 2 x 1 texture, black then white; halfway between the texel centers is mid-gray.
+/// let tex = Texture::from_u8(&[0, 255], 2, 1, 1, ColorSpace::Linear)?;
+/// let s = Sampler { filter: Filter::Bilinear, wrap: [Wrap::ClampToEdge; 2], ..Default::default() };
+/// let out = sample(&tex, &[[0.5, 0.5], [0.0, 0.5]], None, &s, None)?;
+/// assert_eq!(out, vec![0.5, 0.0]);
+/// # Ok::<(), persp_core::Error>(())
+/// ```
+pub fn sample(
+    tex: &Texture,
+    uv: &[[f32; 2]],
+    derivatives: Option<(&[[f32; 2]], &[[f32; 2]])>,
+    sampler: &Sampler,
+    threads: Option<usize>,
+) -> Result<Vec<f32>> {
+    sampler.check()?;
+    check_finite("uv", uv)?;
+    if let Some((dx, dy)) = derivatives {
+        for (arg, d) in [("uv_dx", dx), ("uv_dy", dy)] {
+            if d.len() != uv.len() {
+                return Err(Error::Shape {
+                    arg,
+                    expected: format!("{} coordinates, as uv", uv.len()),
+                    got: format!("{}", d.len()),
+                });
+            }
+            check_finite(arg, d)?;
+        }
+    }
+    let mut out = vec![0.0f32; uv.len() * tex.channels()];
+    let pool = threads::pool(threads::thread_count(threads)?)?;
+    pool.install(|| match tex.channels() {
+        1 => run::<1>(tex, sampler, uv, derivatives, &mut out),
+        2 => run::<2>(tex, sampler, uv, derivatives, &mut out),
+        3 => run::<3>(tex, sampler, uv, derivatives, &mut out),
+        _ => run::<4>(tex, sampler, uv, derivatives, &mut out),
+    });
+    Ok(out)
+}
+
+fn check_finite(arg: &'static str, v: &[[f32; 2]]) -> Result<()> {
+    match v.iter().position(|p| !(p[0].is_finite() && p[1].is_finite())) {
+        Some(index) => Err(Error::NonFinite { arg, what: "coordinate", index, value: format!("{:?}", v[index]) }),
+        None => Ok(()),
+    }
+}
+
+/// Samples per unit of parallel work.
+const CHUNK: usize = 2048;
+
+fn run<const C: usize>(
+    tex: &Texture,
+    sampler: &Sampler,
+    uv: &[[f32; 2]],
+    derivatives: Option<(&[[f32; 2]], &[[f32; 2]])>,
+    out: &mut [f32],
+) {
+    let reader = Reader::<C> { tex, sampler, border: std::array::from_fn(|k| sampler.border[k]) };
+    out.par_chunks_mut(CHUNK * C).enumerate().for_each(|(chunk, out)| {
+        for (n, texel) in out.chunks_exact_mut(C).enumerate() {
+            let p = chunk * CHUNK + n;
+            let (dx, dy) = derivatives.map_or(([0.0; 2], [0.0; 2]), |(dx, dy)| (dx[p], dy[p]));
+            texel.copy_from_slice(&reader.sample(uv[p], dx, dy));
+        }
+    });
+}
+
+/// A texture and sampler for `C` channels: the per-sample code, with no allocation.
+struct Reader<'a, const C: usize> {
+    tex: &'a Texture,
+    sampler: &'a Sampler,
+    border: [f32; C],
+}
+
+impl<const C: usize> Reader<'_, C> {
+    fn sample(&self, uv: [f32; 2], dx: [f32; 2], dy: [f32; 2]) -> [f32; C] {
+        let (u, v) = (uv[0] as f64, uv[1] as f64);
+        let (w, h) = (self.tex.width(), self.tex.height());
+        match self.sampler.filter {
+            Filter::Nearest => self.nearest(&self.tex.levels()[0], u, v),
+            Filter::Bilinear => self.bilinear(&self.tex.levels()[0], u, v),
+            Filter::Trilinear => self.trilinear(isotropic_lod(dx, dy, w, h), u, v),
+            Filter::Anisotropic => {
+                let f = anisotropic_footprint(dx, dy, w, h, self.sampler.max_anisotropy);
+                if f.probes == 1 {
+                    return self.trilinear(f.lambda, u, v);
+                }
+                let n = f.probes as f64;
+                let mut sum = [0.0f32; C];
+                for i in 1..=f.probes {
+                    let t = i as f64 / (n + 1.0) - 0.5;
+                    let probe = self.trilinear(f.lambda, u + t * f.major[0], v + t * f.major[1]);
+                    for (s, p) in sum.iter_mut().zip(probe) {
+                        *s += p;
+                    }
+                }
+                sum.map(|s| s / f.probes as f32)
+            }
+        }
+    }
+
+    /// The texel at integer indices `(i, j)` of `level` after wrapping, or the border color.
+    #[inline(always)]
+    fn texel(&self, level: &Level, i: i64, j: i64) -> [f32; C] {
+        let [wu, wv] = self.sampler.wrap;
+        match (wu.index(i, level.width), wv.index(j, level.height)) {
+            (Some(i), Some(j)) => {
+                let t = &level.data[(j * level.width + i) * C..][..C];
+                std::array::from_fn(|k| t[k])
+            }
+            _ => self.border,
+        }
+    }
+
+    fn nearest(&self, level: &Level, u: f64, v: f64) -> [f32; C] {
+        self.texel(level, (u * level.width as f64).floor() as i64, (v * level.height as f64).floor() as i64)
+    }
+
+    fn bilinear(&self, level: &Level, u: f64, v: f64) -> [f32; C] {
+        let x = u * level.width as f64 - 0.5;
+        let y = v * level.height as f64 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (a, b) = ((x - x0) as f32, (y - y0) as f32);
+        let (i, j) = (x0 as i64, y0 as i64);
+        let [t00, t10, t01, t11] = [(0, 0), (1, 0), (0, 1), (1, 1)].map(|(di, dj)| self.texel(level, i + di, j + dj));
+        std::array::from_fn(|k| {
+            (1.0 - a) * (1.0 - b) * t00[k] + a * (1.0 - b) * t10[k] + (1.0 - a) * b * t01[k] + a * b * t11[k]
+        })
+    }
+
+    fn trilinear(&self, lambda: f64, u: f64, v: f64) -> [f32; C] {
+        let levels = self.tex.levels();
+        if lambda.is_nan() || lambda <= 0.0 {
+            return self.bilinear(&levels[0], u, v);
+        }
+        let q = levels.len() - 1;
+        let lambda = lambda.min(q as f64);
+        let d1 = lambda.floor() as usize;
+        let f = (lambda - d1 as f64) as f32;
+        let t1 = self.bilinear(&levels[d1], u, v);
+        if d1 == q || f == 0.0 {
+            return t1;
+        }
+        let t2 = self.bilinear(&levels[d1 + 1], u, v);
+        std::array::from_fn(|k| (1.0 - f) * t1[k] + f * t2[k])
+    }
+}

@@ -1,0 +1,60 @@
+//! Wrap modes: which texel an integer texel index outside `0..n` reads (OpenGL 4.6, section
+//! 8.14.2, table 8.20, applied to the indices `i = floor(u n)` or `floor(u n - 1/2)` and `i + 1`).
+
+use crate::error::{Error, Result};
+
+/// What a texture coordinate outside `[0, 1]` reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Wrap {
+    /// `GL_REPEAT`: the image tiles the plane.
+    #[default]
+    Repeat,
+    /// `GL_CLAMP_TO_EDGE`: the nearest edge texel.
+    ClampToEdge,
+    /// `GL_MIRRORED_REPEAT`: tiles alternately mirrored, so the pattern is continuous.
+    Mirror,
+    /// `GL_CLAMP_TO_BORDER`: the sampler's border color outside the image.
+    Border,
+}
+
+impl std::str::FromStr for Wrap {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "repeat" => Ok(Wrap::Repeat),
+            "clamp" | "clamp_to_edge" => Ok(Wrap::ClampToEdge),
+            "mirror" | "mirrored_repeat" => Ok(Wrap::Mirror),
+            "border" | "clamp_to_border" => Ok(Wrap::Border),
+            _ => Err(Error::argument(
+                "wrap",
+                format!("expected \"repeat\", \"clamp\", \"mirror\" or \"border\", got {s:?}"),
+            )),
+        }
+    }
+}
+
+impl Wrap {
+    /// The texel that index `i` reads on a side of `n` texels, or `None` for the border color.
+    ///
+    /// ```
+    /// use persp_core::texture::Wrap;
+    /// assert_eq!(Wrap::Repeat.index(-1, 4), Some(3));
+    /// assert_eq!(Wrap::ClampToEdge.index(9, 4), Some(3));
+    /// assert_eq!(Wrap::Mirror.index(4, 4), Some(3)); // 0 1 2 3 | 3 2 1 0 | 0 1 ...
+    /// assert_eq!(Wrap::Mirror.index(-1, 4), Some(0));
+    /// assert_eq!(Wrap::Border.index(4, 4), None);
+    /// ```
+    #[inline(always)]
+    pub fn index(self, i: i64, n: usize) -> Option<usize> {
+        let n = n as i64;
+        match self {
+            Wrap::Repeat => Some(i.rem_euclid(n) as usize),
+            Wrap::ClampToEdge => Some(i.clamp(0, n - 1) as usize),
+            Wrap::Mirror => {
+                let m = i.rem_euclid(2 * n);
+                Some(if m < n { m } else { 2 * n - 1 - m } as usize)
+            }
+            Wrap::Border => (0..n).contains(&i).then_some(i as usize),
+        }
+    }
+}

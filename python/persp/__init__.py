@@ -24,8 +24,9 @@ from . import _convert
 from ._persp import Fragments, __version__
 from ._persp import interpolate as _interpolate
 from ._persp import rasterize as _rasterize
+from .texture import Texture, flip_v, texture
 
-__all__ = ["Fragments", "rasterize", "interpolate", "__version__"]
+__all__ = ["Fragments", "rasterize", "interpolate", "Texture", "texture", "flip_v", "__version__"]
 
 _CULL = ("none", "back", "front")
 _MODES = ("perspective", "affine", "flat")
@@ -81,7 +82,8 @@ def interpolate(
     mode: str = "perspective",
     *,
     threads: Optional[int] = None,
-) -> np.ndarray:
+    derivatives: bool = False,
+) -> Any:
     """Interpolate per-vertex attributes over a G-buffer.
 
     Args:
@@ -91,6 +93,9 @@ def interpolate(
         mode: "perspective" (default, correct in 3D), "affine" (linear in screen space, OpenGL
             ``noperspective``; on near-clipped triangles linear over each clipped piece, as
             OpenGL does) or "flat" (the value at each triangle's first vertex).
+        derivatives: also return the analytic screen-space derivatives, ``(values, d_dx, d_dy)``
+            of the same shape: ``d_dx`` per pixel to the right, ``d_dy`` per pixel *down* (one
+            image row; GLSL's ``dFdy`` is ``-d_dy``). Zero for "flat" and empty pixels.
 
     Returns:
         (H, W, C) float32 (or (H, W) for a 1-D ``attr``); 0 where no triangle covers the pixel.
@@ -101,5 +106,7 @@ def interpolate(
     attr = _convert.float_rows(attr, "attr", None)
     tri = _convert.index_rows(tri, "tri", 3)
     mode = _convert.choice(mode, "mode", _MODES)
-    values = _interpolate(attr, frags, tri, mode, _convert.threads(threads))
-    return values[..., 0] if one_channel else values
+    out = _interpolate(attr, frags, tri, mode, _convert.threads(threads), bool(derivatives))
+    if derivatives:
+        return tuple(v[..., 0] if one_channel else v for v in out)
+    return out[..., 0] if one_channel else out

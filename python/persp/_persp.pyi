@@ -1,6 +1,6 @@
 """Type stubs of the native module persp._persp (use the documented wrappers in `persp`)."""
 
-from typing import Optional, Tuple
+from typing import Any, List, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -39,6 +39,36 @@ def interpolate(
     tri: npt.NDArray[np.integer],
     mode: str,
     threads: Optional[int],
-) -> npt.NDArray[np.float32]: ...
+    derivatives: bool = False,
+) -> Any: ...
 def cli_main(argv: list[str]) -> int: ...
 def stream_fill(buf: npt.NDArray[np.uint8], value: int, threads: int) -> None: ...
+
+class Texture:
+    """A texture with its mip chain (`persp.Texture` wraps it)."""
+
+    def __init__(self, image: npt.NDArray[Any], color_space: str) -> None: ...
+    @staticmethod
+    def from_levels(levels: List[npt.NDArray[np.float32]]) -> "Texture": ...
+    @property
+    def width(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+    @property
+    def channels(self) -> int: ...
+    @property
+    def level_count(self) -> int: ...
+    def level(self, i: int) -> npt.NDArray[np.float32]: ...
+
+def texture(
+    tex: Texture,
+    uv: npt.NDArray[np.float32],
+    uv_dx: Optional[npt.NDArray[np.float32]],
+    uv_dy: Optional[npt.NDArray[np.float32]],
+    filter: str,
+    wrap_u: str,
+    wrap_v: str,
+    border: Tuple[float, float, float, float],
+    max_anisotropy: int,
+    threads: Optional[int],
+) -> npt.NDArray[np.float32]: ...

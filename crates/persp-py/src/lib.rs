@@ -4,6 +4,7 @@
 mod convert;
 mod errors;
 mod raster;
+mod texture;
 mod tools;
 
 use pyo3::prelude::*;
@@ -15,5 +16,6 @@ fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(raster::rasterize, m)?)?;
     m.add_function(wrap_pyfunction!(raster::interpolate, m)?)?;
     tools::register(m)?;
+    texture::register(m)?;
     Ok(())
 }

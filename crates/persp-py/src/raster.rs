@@ -134,7 +134,7 @@ pub fn rasterize<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (attr, frags, tri, mode, threads))]
+#[pyo3(signature = (attr, frags, tri, mode, threads, derivatives=false))]
 pub fn interpolate<'py>(
     py: Python<'py>,
     attr: PyReadonlyArray2<'py, f32>,
@@ -142,7 +142,8 @@ pub fn interpolate<'py>(
     tri: Indices<'py>,
     mode: &str,
     threads: Option<usize>,
-) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    derivatives: bool,
+) -> PyResult<Bound<'py, PyAny>> {
     let mode = mode.parse::<InterpMode>().map_err(to_py)?;
     let channels = attr.shape()[1];
     let values = attr.as_slice().map_err(|_| PyValueError::new_err("attr: expected a C-contiguous array"))?;
@@ -155,21 +156,41 @@ pub fn interpolate<'py>(
         bary: bytemuck::cast_slice(bary.as_slice().map_err(|_| PyValueError::new_err("frags.bary must stay C-contiguous"))?),
         triangles: &frags.triangles,
     };
-    let values = match &tri {
+    let out = match &tri {
         Indices::I32(t) => {
             let t = rows::<i32, 3>(t, "tri")?;
-            py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))
+            py.detach(|| interpolate_maybe_derivatives(view, t, attr, mode, threads, derivatives))
         }
         Indices::I64(t) => {
             let t = rows::<i64, 3>(t, "tri")?;
-            py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))
+            py.detach(|| interpolate_maybe_derivatives(view, t, attr, mode, threads, derivatives))
         }
     }
     .map_err(to_py)?;
     let (h, w) = (frags.res.height(), frags.res.width());
-    Ok(Array3::from_shape_vec((h, w, channels), values)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?
-        .into_pyarray(py))
+    let array = |v: Vec<f32>| -> PyResult<Bound<'py, PyArray3<f32>>> {
+        Ok(Array3::from_shape_vec((h, w, channels), v).map_err(|e| PyValueError::new_err(e.to_string()))?.into_pyarray(py))
+    };
+    if derivatives {
+        return Ok((array(out.values)?, array(out.d_dx)?, array(out.d_dy)?).into_pyobject(py)?.into_any());
+    }
+    Ok(array(out.values)?.into_any())
+}
+
+/// Values, and their derivatives only if asked for (otherwise `d_dx`, `d_dy` stay empty).
+fn interpolate_maybe_derivatives<I: persp_core::VertexIndex>(
+    view: FragmentsRef,
+    tri: &[[I; 3]],
+    attr: Attributes,
+    mode: InterpMode,
+    threads: Option<usize>,
+    derivatives: bool,
+) -> persp_core::Result<persp_core::Interpolated> {
+    if derivatives {
+        return persp_core::interpolate_with_derivatives(view, tri, attr, mode, threads);
+    }
+    let values = persp_core::interpolate(view, tri, attr, mode, threads)?;
+    Ok(persp_core::Interpolated { values, d_dx: Vec::new(), d_dy: Vec::new() })
 }
 
 use numpy::PyUntypedArrayMethods;

@@ -1,0 +1,140 @@
+//! `Texture` and `texture`, mirroring `persp_core::texture`. Array dtypes and shapes are coerced
+//! in `python/persp/texture.py`; here they are checked again for size, naming the argument.
+
+use numpy::ndarray::Array3;
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
+use persp_core::texture::{ColorSpace, Filter, Level, Sampler, Wrap, sample};
+use pyo3::exceptions::{PyIndexError, PyValueError};
+use pyo3::prelude::*;
+
+use crate::convert::rows;
+use crate::errors::to_py;
+
+/// A texture with its mip chain (linear f32 texels), built once and sampled many times.
+#[pyclass(frozen, name = "Texture", module = "persp._persp")]
+pub struct Texture {
+    inner: persp_core::Texture,
+}
+
+/// Either image dtype the Python layer hands over, `(H, W, C)`.
+#[derive(FromPyObject)]
+pub enum Image<'py> {
+    U8(PyReadonlyArray3<'py, u8>),
+    F32(PyReadonlyArray3<'py, f32>),
+}
+
+fn contiguous<'a, T: numpy::Element>(arr: &'a PyReadonlyArray3<'_, T>, arg: &str) -> PyResult<&'a [T]> {
+    arr.as_slice().map_err(|_| PyValueError::new_err(format!("{arg}: expected a C-contiguous array")))
+}
+
+#[pymethods]
+impl Texture {
+    #[new]
+    fn new(py: Python<'_>, image: Image<'_>, color_space: &str) -> PyResult<Self> {
+        let space = color_space.parse::<ColorSpace>().map_err(to_py)?;
+        let inner = match &image {
+            Image::U8(a) => {
+                let (s, data) = (a.shape(), contiguous(a, "image")?);
+                py.detach(|| persp_core::Texture::from_u8(data, s[1], s[0], s[2], space))
+            }
+            Image::F32(a) => {
+                if space == ColorSpace::Srgb {
+                    return Err(PyValueError::new_err(
+                        "color_space: float images are linear; \"srgb\" applies to uint8 images only",
+                    ));
+                }
+                let (s, data) = (a.shape(), contiguous(a, "image")?);
+                py.detach(|| persp_core::Texture::from_f32(data, s[1], s[0], s[2]))
+            }
+        }
+        .map_err(to_py)?;
+        Ok(Texture { inner })
+    }
+
+    /// A texture from a complete, pre-filtered mip chain of `(H, W, C)` float32 arrays.
+    #[staticmethod]
+    fn from_levels(levels: Vec<PyReadonlyArray3<'_, f32>>) -> PyResult<Self> {
+        let channels = levels.first().map_or(1, |l| l.shape()[2]);
+        let levels = levels
+            .iter()
+            .map(|a| {
+                let s = a.shape();
+                Ok(Level { width: s[1], height: s[0], data: contiguous(a, "levels")?.to_vec() })
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(Texture { inner: persp_core::Texture::from_levels(levels, channels).map_err(to_py)? })
+    }
+
+    #[getter]
+    fn width(&self) -> usize {
+        self.inner.width()
+    }
+
+    #[getter]
+    fn height(&self) -> usize {
+        self.inner.height()
+    }
+
+    #[getter]
+    fn channels(&self) -> usize {
+        self.inner.channels()
+    }
+
+    #[getter]
+    fn level_count(&self) -> usize {
+        self.inner.levels().len()
+    }
+
+    /// A copy of mip level `i` as an `(H, W, C)` float32 array.
+    fn level<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        let level = self.inner.levels().get(i).ok_or_else(|| {
+            PyIndexError::new_err(format!("level: {i} is out of range, the texture has {} levels", self.inner.levels().len()))
+        })?;
+        let shape = (level.height, level.width, self.inner.channels());
+        Ok(Array3::from_shape_vec(shape, level.data.clone())
+            .map_err(|e| PyValueError::new_err(e.to_string()))?
+            .into_pyarray(py))
+    }
+}
+
+#[pyfunction]
+#[pyo3(signature = (tex, uv, uv_dx, uv_dy, filter, wrap_u, wrap_v, border, max_anisotropy, threads))]
+#[allow(clippy::too_many_arguments)]
+fn texture<'py>(
+    py: Python<'py>,
+    tex: &Bound<'py, Texture>,
+    uv: PyReadonlyArray2<'py, f32>,
+    uv_dx: Option<PyReadonlyArray2<'py, f32>>,
+    uv_dy: Option<PyReadonlyArray2<'py, f32>>,
+    filter: &str,
+    wrap_u: &str,
+    wrap_v: &str,
+    border: [f32; 4],
+    max_anisotropy: u32,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let sampler = Sampler {
+        filter: filter.parse::<Filter>().map_err(to_py)?,
+        wrap: [wrap_u.parse::<Wrap>().map_err(to_py)?, wrap_v.parse::<Wrap>().map_err(to_py)?],
+        border,
+        max_anisotropy,
+    };
+    let coords = rows::<f32, 2>(&uv, "uv")?;
+    let derivatives = match (&uv_dx, &uv_dy) {
+        (Some(dx), Some(dy)) => Some((rows::<f32, 2>(dx, "uv_dx")?, rows::<f32, 2>(dy, "uv_dy")?)),
+        (None, None) => None,
+        _ => return Err(PyValueError::new_err("uv_dx, uv_dy: give both derivatives or neither")),
+    };
+    let tex = &tex.get().inner;
+    let values = py.detach(|| sample(tex, coords, derivatives, &sampler, threads)).map_err(to_py)?;
+    let c = tex.channels();
+    Ok(numpy::ndarray::Array2::from_shape_vec((coords.len(), c), values)
+        .map_err(|e| PyValueError::new_err(e.to_string()))?
+        .into_pyarray(py))
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Texture>()?;
+    m.add_function(wrap_pyfunction!(texture, m)?)?;
+    Ok(())
+}

@@ -1,6 +1,7 @@
 //! The `persp` command line. One subcommand per module; [`run`] parses and dispatches, so the
 //! cargo binary and the Python console script are the same program.
 
+mod compare;
 mod demo;
 mod demo_scene;
 mod label;
@@ -19,6 +20,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     Demo(demo::Args),
+    Compare(compare::Args),
 }
 
 /// Runs the command line with `args` (program name first) and returns the process exit code.
@@ -37,6 +39,7 @@ where
     };
     let result = match cli.command {
         Command::Demo(args) => demo::run(args),
+        Command::Compare(args) => compare::run(args),
     };
     match result {
         Ok(()) => 0,

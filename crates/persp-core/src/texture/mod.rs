@@ -19,7 +19,7 @@ pub mod mip;
 pub mod sample;
 pub mod wrap;
 
-pub use sample::{Filter, Sampler, sample};
+pub use sample::{Filter, Sampler, UvDerivatives, sample};
 pub use wrap::Wrap;
 
 use crate::error::{Error, Result};
@@ -102,7 +102,7 @@ impl Texture {
     pub fn from_u8(data: &[u8], width: usize, height: usize, channels: usize, space: ColorSpace) -> Result<Self> {
         check_size("image", width, height, channels, data.len())?;
         let table = decode_table(space);
-        let alpha = channels % 2 == 0; // LA and RGBA: the last channel is alpha
+        let alpha = channels.is_multiple_of(2); // LA and RGBA: the last channel is alpha
         let linear: Vec<f32> = data
             .chunks_exact(channels)
             .flat_map(|texel| {

@@ -89,6 +89,9 @@ impl Sampler {
     }
 }
 
+/// Per-sample texture coordinate derivatives `(uv_dx, uv_dy)`: per pixel right and down.
+pub type UvDerivatives<'a> = (&'a [[f32; 2]], &'a [[f32; 2]]);
+
 /// Samples `tex` at every coordinate of `uv`, with the per-pixel derivatives `(uv_dx, uv_dy)` if
 /// given (module doc). Returns `uv.len() * tex.channels()` linear values.
 ///
@@ -104,7 +107,7 @@ impl Sampler {
 pub fn sample(
     tex: &Texture,
     uv: &[[f32; 2]],
-    derivatives: Option<(&[[f32; 2]], &[[f32; 2]])>,
+    derivatives: Option<UvDerivatives>,
     sampler: &Sampler,
     threads: Option<usize>,
 ) -> Result<Vec<f32>> {
@@ -147,7 +150,7 @@ fn run<const C: usize>(
     tex: &Texture,
     sampler: &Sampler,
     uv: &[[f32; 2]],
-    derivatives: Option<(&[[f32; 2]], &[[f32; 2]])>,
+    derivatives: Option<UvDerivatives>,
     out: &mut [f32],
 ) {
     let reader = Reader::<C> { tex, sampler, border: std::array::from_fn(|k| sampler.border[k]) };

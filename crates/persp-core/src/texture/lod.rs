@@ -24,8 +24,10 @@ pub struct Footprint {
     pub major: [f64; 2],
 }
 
+#[inline(always)]
 fn texel_length(d: [f32; 2], width: usize, height: usize) -> f64 {
-    (d[0] as f64 * width as f64).hypot(d[1] as f64 * height as f64)
+    let (x, y) = (d[0] as f64 * width as f64, d[1] as f64 * height as f64);
+    (x * x + y * y).sqrt() // f32 derivatives times sizes cannot overflow f64 when squared
 }
 
 /// `lambda = log2(rho)` (module doc) for a level-0 size of `width x height` texels.
@@ -35,6 +37,7 @@ fn texel_length(d: [f32; 2], width: usize, height: usize) -> f64 {
 /// // 4 texels per pixel along x on a 256-texel texture: level 2.
 /// assert_eq!(isotropic_lod([4.0 / 256.0, 0.0], [0.0, 1.0 / 256.0], 256, 256), 2.0);
 /// ```
+#[inline(always)]
 pub fn isotropic_lod(dx: [f32; 2], dy: [f32; 2], width: usize, height: usize) -> f64 {
     texel_length(dx, width, height).max(texel_length(dy, width, height)).log2()
 }
@@ -47,6 +50,7 @@ pub fn isotropic_lod(dx: [f32; 2], dy: [f32; 2], width: usize, height: usize) ->
 /// let f = anisotropic_footprint([1.0 / 64.0, 0.0], [0.0, 8.0 / 64.0], 64, 64, 16);
 /// assert_eq!((f.probes, f.lambda), (8, 0.0));
 /// ```
+#[inline(always)]
 pub fn anisotropic_footprint(dx: [f32; 2], dy: [f32; 2], width: usize, height: usize, max_anisotropy: u32) -> Footprint {
     let (px, py) = (texel_length(dx, width, height), texel_length(dy, width, height));
     let (p_max, p_min, major) = if px >= py { (px, py, dx) } else { (py, px, dy) };

@@ -18,8 +18,9 @@
 //! - Without derivatives the footprint is zero, so every filter reads level 0 (as GLSL's
 //!   `textureLod(t, uv, 0)`).
 //!
-//! Coordinates are turned into texel indices in f64, so repeat-wrapped coordinates far from
-//! `[0, 1]` keep their sub-texel position. No sample allocates.
+//! Coordinates are turned into texel indices in f64 after moving periodic (repeat, mirror)
+//! coordinates by whole periods ([`Wrap::reduce`], exact), so coordinates far from `[0, 1]` keep
+//! their sub-texel position. No sample allocates.
 
 use rayon::prelude::*;
 
@@ -155,12 +156,44 @@ fn run<const C: usize>(
 ) {
     let reader = Reader::<C> { tex, sampler, border: std::array::from_fn(|k| sampler.border[k]) };
     out.par_chunks_mut(CHUNK * C).enumerate().for_each(|(chunk, out)| {
-        for (n, texel) in out.chunks_exact_mut(C).enumerate() {
-            let p = chunk * CHUNK + n;
-            let (dx, dy) = derivatives.map_or(([0.0; 2], [0.0; 2]), |(dx, dy)| (dx[p], dy[p]));
-            texel.copy_from_slice(&reader.sample(uv[p], dx, dy));
+        let first = chunk * CHUNK;
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::avx2_available() {
+            // SAFETY: the CPU supports AVX2 (checked at run time just above).
+            unsafe { sample_chunk_avx2(&reader, uv, derivatives, first, out) };
+            return;
         }
+        sample_chunk(&reader, uv, derivatives, first, out);
     });
+}
+
+/// The same code built for AVX2 (rounding inline instead of a libm call, wider loads); no FMA,
+/// so the values are identical to the portable build's.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sample_chunk_avx2<const C: usize>(
+    reader: &Reader<C>,
+    uv: &[[f32; 2]],
+    derivatives: Option<UvDerivatives>,
+    first: usize,
+    out: &mut [f32],
+) {
+    sample_chunk(reader, uv, derivatives, first, out);
+}
+
+#[inline(always)]
+fn sample_chunk<const C: usize>(
+    reader: &Reader<C>,
+    uv: &[[f32; 2]],
+    derivatives: Option<UvDerivatives>,
+    first: usize,
+    out: &mut [f32],
+) {
+    for (n, texel) in out.chunks_exact_mut(C).enumerate() {
+        let p = first + n;
+        let (dx, dy) = derivatives.map_or(([0.0; 2], [0.0; 2]), |(dx, dy)| (dx[p], dy[p]));
+        texel.copy_from_slice(&reader.sample(uv[p], dx, dy));
+    }
 }
 
 /// A texture and sampler for `C` channels: the per-sample code, with no allocation.
@@ -171,6 +204,7 @@ struct Reader<'a, const C: usize> {
 }
 
 impl<const C: usize> Reader<'_, C> {
+    #[inline(always)]
     fn sample(&self, uv: [f32; 2], dx: [f32; 2], dy: [f32; 2]) -> [f32; C] {
         let (u, v) = (uv[0] as f64, uv[1] as f64);
         let (w, h) = (self.tex.width(), self.tex.height());
@@ -197,11 +231,10 @@ impl<const C: usize> Reader<'_, C> {
         }
     }
 
-    /// The texel at integer indices `(i, j)` of `level` after wrapping, or the border color.
+    /// The texel at wrapped indices `(i, j)` of `level`, or the border color.
     #[inline(always)]
-    fn texel(&self, level: &Level, i: i64, j: i64) -> [f32; C] {
-        let [wu, wv] = self.sampler.wrap;
-        match (wu.index(i, level.width), wv.index(j, level.height)) {
+    fn texel(&self, level: &Level, i: Option<usize>, j: Option<usize>) -> [f32; C] {
+        match (i, j) {
             (Some(i), Some(j)) => {
                 let t = &level.data[(j * level.width + i) * C..][..C];
                 std::array::from_fn(|k| t[k])
@@ -210,22 +243,32 @@ impl<const C: usize> Reader<'_, C> {
         }
     }
 
+    #[inline(always)]
     fn nearest(&self, level: &Level, u: f64, v: f64) -> [f32; C] {
-        self.texel(level, (u * level.width as f64).floor() as i64, (v * level.height as f64).floor() as i64)
+        let [wu, wv] = self.sampler.wrap;
+        let i = wu.index((wu.reduce(u) * level.width as f64).floor() as i64, level.width);
+        let j = wv.index((wv.reduce(v) * level.height as f64).floor() as i64, level.height);
+        self.texel(level, i, j)
     }
 
+    #[inline(always)]
     fn bilinear(&self, level: &Level, u: f64, v: f64) -> [f32; C] {
-        let x = u * level.width as f64 - 0.5;
-        let y = v * level.height as f64 - 0.5;
+        let [wu, wv] = self.sampler.wrap;
+        let x = wu.reduce(u) * level.width as f64 - 0.5;
+        let y = wv.reduce(v) * level.height as f64 - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
         let (a, b) = ((x - x0) as f32, (y - y0) as f32);
         let (i, j) = (x0 as i64, y0 as i64);
-        let [t00, t10, t01, t11] = [(0, 0), (1, 0), (0, 1), (1, 1)].map(|(di, dj)| self.texel(level, i + di, j + dj));
+        let (i0, i1) = (wu.index(i, level.width), wu.index(i + 1, level.width));
+        let (j0, j1) = (wv.index(j, level.height), wv.index(j + 1, level.height));
+        let (t00, t10) = (self.texel(level, i0, j0), self.texel(level, i1, j0));
+        let (t01, t11) = (self.texel(level, i0, j1), self.texel(level, i1, j1));
         std::array::from_fn(|k| {
             (1.0 - a) * (1.0 - b) * t00[k] + a * (1.0 - b) * t10[k] + (1.0 - a) * b * t01[k] + a * b * t11[k]
         })
     }
 
+    #[inline(always)]
     fn trilinear(&self, lambda: f64, u: f64, v: f64) -> [f32; C] {
         let levels = self.tex.levels();
         if lambda.is_nan() || lambda <= 0.0 {
@@ -241,5 +284,42 @@ impl<const C: usize> Reader<'_, C> {
         }
         let t2 = self.bilinear(&levels[d1 + 1], u, v);
         std::array::from_fn(|k| (1.0 - f) * t1[k] + f * t2[k])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX2 build must give the same bits as the portable one (no FMA contraction).
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn avx2_and_portable_builds_agree_bit_for_bit() {
+        if !crate::simd::avx2_available() {
+            return;
+        }
+        let mut state = 1u32;
+        let mut next = || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 8) as f32 / (1 << 24) as f32
+        };
+        let (w, h) = (37, 23);
+        let data: Vec<f32> = (0..w * h * 3).map(|_| next()).collect();
+        let tex = Texture::from_f32(&data, w, h, 3).unwrap();
+        let n = 4000;
+        let uv: Vec<[f32; 2]> = (0..n).map(|_| [next() * 6.0 - 3.0, next() * 6.0 - 3.0]).collect();
+        let dx: Vec<[f32; 2]> = (0..n).map(|_| [next() * 0.2 - 0.1, next() * 0.02]).collect();
+        let dy: Vec<[f32; 2]> = (0..n).map(|_| [next() * 0.01, next() * 0.5 - 0.25]).collect();
+        for filter in [Filter::Nearest, Filter::Bilinear, Filter::Trilinear, Filter::Anisotropic] {
+            for wrap in [Wrap::Repeat, Wrap::ClampToEdge, Wrap::Mirror, Wrap::Border] {
+                let sampler = Sampler { filter, wrap: [wrap, Wrap::Mirror], border: [0.5; 4], ..Default::default() };
+                let reader = Reader::<3> { tex: &tex, sampler: &sampler, border: [0.5; 3] };
+                let (mut a, mut b) = (vec![0.0f32; n * 3], vec![0.0f32; n * 3]);
+                sample_chunk(&reader, &uv, Some((&dx, &dy)), 0, &mut a);
+                // SAFETY: checked above that the CPU has AVX2.
+                unsafe { sample_chunk_avx2(&reader, &uv, Some((&dx, &dy)), 0, &mut b) };
+                assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{filter:?} {wrap:?}");
+            }
+        }
     }
 }

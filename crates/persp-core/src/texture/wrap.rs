@@ -48,13 +48,34 @@ impl Wrap {
     pub fn index(self, i: i64, n: usize) -> Option<usize> {
         let n = n as i64;
         match self {
-            Wrap::Repeat => Some(i.rem_euclid(n) as usize),
+            // The range tests skip the division for indices of a `reduce`d coordinate.
+            Wrap::Repeat => Some(if (0..n).contains(&i) { i } else { i.rem_euclid(n) } as usize),
             Wrap::ClampToEdge => Some(i.clamp(0, n - 1) as usize),
             Wrap::Mirror => {
-                let m = i.rem_euclid(2 * n);
+                let m = if (0..2 * n).contains(&i) { i } else { i.rem_euclid(2 * n) };
                 Some(if m < n { m } else { 2 * n - 1 - m } as usize)
             }
             Wrap::Border => (0..n).contains(&i).then_some(i as usize),
+        }
+    }
+
+    /// The texture coordinate moved by whole periods of the mode into `[0, period)` (1 for
+    /// repeat, 2 for mirror; unchanged otherwise), which reads the same texels. For an f32
+    /// coordinate in f64 the shift is exact, and so is `u * size` after it (24 + 14 bits), so
+    /// the texel indices and filter weights are those of the unreduced coordinate.
+    ///
+    /// ```
+    /// use persp_core::texture::Wrap;
+    /// assert_eq!(Wrap::Repeat.reduce(-2.25), 0.75);
+    /// assert_eq!(Wrap::Mirror.reduce(-0.5), 1.5);
+    /// assert_eq!(Wrap::ClampToEdge.reduce(-0.5), -0.5);
+    /// ```
+    #[inline(always)]
+    pub fn reduce(self, u: f64) -> f64 {
+        match self {
+            Wrap::Repeat => u - u.floor(),
+            Wrap::Mirror => u - 2.0 * (0.5 * u).floor(),
+            Wrap::ClampToEdge | Wrap::Border => u,
         }
     }
 }

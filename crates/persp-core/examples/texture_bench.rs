@@ -1,0 +1,80 @@
+//! Times a textured 1920 x 1080 ground plane: rasterize, interpolate the texture coordinates
+//! with their analytic derivatives, and sample a 1024 x 1024 RGBA sRGB texture, trilinear and
+//! anisotropic (16x), on 1 and 2 threads. Median of 7 runs each.
+//!
+//! `cargo run --release -p persp-core --example texture_bench`
+
+use std::time::{Duration, Instant};
+
+use persp_core::texture::{ColorSpace, Filter, Sampler, Texture, sample};
+use persp_core::{Attributes, ClipMesh, InterpMode, RasterOptions, Resolution, interpolate_with_derivatives, rasterize};
+
+const RUNS: usize = 7;
+
+fn median(mut f: impl FnMut()) -> Duration {
+    let mut times: Vec<Duration> = (0..RUNS)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed()
+        })
+        .collect();
+    times.sort();
+    times[RUNS / 2]
+}
+
+/// Clip space of a camera-space point (camera at the origin looking down -z, 60 degrees vertical
+/// field of view, near 0.1, far 1000).
+fn project(p: [f64; 3], aspect: f64) -> [f32; 4] {
+    let (near, far, f) = (0.1, 1000.0, 1.0 / 30f64.to_radians().tan());
+    let z = (far + near) / (near - far) * p[2] + 2.0 * far * near / (near - far);
+    [(f / aspect * p[0]) as f32, (f * p[1]) as f32, z as f32, -p[2] as f32]
+}
+
+fn main() -> persp_core::Result<()> {
+    let (w, h) = (1920, 1080);
+    let res = Resolution::new(h, w)?;
+    let aspect = w as f64 / h as f64;
+    // A ground plane 1.7 units below the eye, from under the camera to 500 units away.
+    let corners = [[-400.0, -1.7, 0.5], [400.0, -1.7, 0.5], [400.0, -1.7, -500.0], [-400.0, -1.7, -500.0]];
+    let pos: Vec<[f32; 4]> = corners.iter().map(|&p| project(p, aspect)).collect();
+    let tri = [[0u32, 1, 2], [0, 2, 3]];
+    let uv: Vec<f32> = corners.iter().flat_map(|p| [(p[0] / 4.0) as f32, (p[2] / 4.0) as f32]).collect();
+    let side = 1024;
+    let texels: Vec<u8> = (0..side * side)
+        .flat_map(|i| {
+            let (r, c) = (i / side, i % side);
+            let v = if (r / 64 + c / 64) % 2 == 0 { 220 } else { 40 };
+            [v, (r % 256) as u8, (c % 256) as u8, 255]
+        })
+        .collect();
+    let t = Instant::now();
+    let tex = Texture::from_u8(&texels, side, side, 4, ColorSpace::Srgb)?;
+    println!("texture 1024x1024 RGBA sRGB + mip chain ({} levels): {:.1} ms", tex.levels().len(), t.elapsed().as_secs_f64() * 1e3);
+    for threads in [1, 2] {
+        let opts = RasterOptions { threads: Some(threads), ..Default::default() };
+        let mesh = ClipMesh::new(&pos, &tri)?;
+        let frags = rasterize(&mesh, res, &opts)?;
+        let covered = frags.tri_id.iter().filter(|&&t| t >= 0).count();
+        let t_raster = median(|| drop(rasterize(&mesh, res, &opts).unwrap()));
+        let attr = Attributes::new(&uv, 2)?;
+        let out = interpolate_with_derivatives(frags.view(), &tri, attr, InterpMode::Perspective, Some(threads))?;
+        let t_interp = median(|| drop(interpolate_with_derivatives(frags.view(), &tri, attr, InterpMode::Perspective, Some(threads)).unwrap()));
+        let pairs = |v: &[f32]| v.as_chunks::<2>().0.to_vec();
+        let (uv_px, dx, dy) = (pairs(&out.values), pairs(&out.d_dx), pairs(&out.d_dy));
+        for filter in [Filter::Trilinear, Filter::Anisotropic] {
+            let sampler = Sampler { filter, ..Default::default() };
+            let t_sample = median(|| drop(sample(&tex, &uv_px, Some((&dx, &dy)), &sampler, Some(threads)).unwrap()));
+            println!(
+                "{threads} thread(s), {filter:?}: rasterize {:.1} ms + uv & derivatives {:.1} ms + sample {:.1} ms = {:.1} ms ({} of {} pixels on the plane)",
+                t_raster.as_secs_f64() * 1e3,
+                t_interp.as_secs_f64() * 1e3,
+                t_sample.as_secs_f64() * 1e3,
+                (t_raster + t_interp + t_sample).as_secs_f64() * 1e3,
+                covered,
+                res.pixels()
+            );
+        }
+    }
+    Ok(())
+}

@@ -46,6 +46,10 @@ const BAR_COLUMN: usize = 120;
 const BACKGROUND: [u8; 3] = [24, 24, 28];
 const SKY: [u8; 3] = [150, 180, 220];
 const NOT_ON_PLANE: [u8; 3] = [60, 60, 66];
+/// Channels of the demo scene's vertex attributes used here (see `demo_scene::CHANNELS`).
+const WORLD_X: usize = 0;
+const WORLD_Z: usize = 2;
+const CHECKER_FLAG: usize = 9;
 /// Checker cells per texture tile side, and texels per cell.
 const CELLS: usize = 2;
 const TEXELS_PER_CELL: usize = 64;
@@ -60,9 +64,9 @@ pub fn run(args: Args) -> Result<()> {
     let scene = demo_scene::build(width as f32 / height as f32);
     // The ground plane alone: the triangles whose vertices carry the checker flag.
     let tri: Vec<[u32; 3]> =
-        scene.tri.iter().copied().filter(|t| scene.attr[t[0] as usize * CHANNELS + 9] > 0.5).collect();
+        scene.tri.iter().copied().filter(|t| scene.attr[t[0] as usize * CHANNELS + CHECKER_FLAG] > 0.5).collect();
     // Texture coordinates: ground x and z, one texture tile per 2 x 2 unit cells (as `persp demo`).
-    let uv: Vec<f32> = scene.attr.chunks_exact(CHANNELS).flat_map(|a| [a[0] / CELLS as f32, a[2] / CELLS as f32]).collect();
+    let uv: Vec<f32> = scene.attr.chunks_exact(CHANNELS).flat_map(|a| [a[WORLD_X] / CELLS as f32, a[WORLD_Z] / CELLS as f32]).collect();
     let frags = rasterize(&ClipMesh::new(&scene.clip, &tri)?, res, &RasterOptions { threads: args.threads, ..Default::default() })?;
     let tex = checker_texture()?;
     let sampler = Sampler { filter, ..Default::default() };

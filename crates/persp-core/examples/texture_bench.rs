@@ -1,6 +1,6 @@
 //! Times a textured 1920 x 1080 ground plane: rasterize, interpolate the texture coordinates
 //! with their analytic derivatives, and sample a 1024 x 1024 RGBA sRGB texture, trilinear and
-//! anisotropic (16x), on 1 and 2 threads. Median of 7 runs each.
+//! anisotropic (16x), on 1 and 2 threads. Best of 7 runs each (the least disturbed by other load).
 //!
 //! `cargo run --release -p persp-core --example texture_bench`
 
@@ -11,16 +11,15 @@ use persp_core::{Attributes, ClipMesh, InterpMode, RasterOptions, Resolution, in
 
 const RUNS: usize = 7;
 
-fn median(mut f: impl FnMut()) -> Duration {
-    let mut times: Vec<Duration> = (0..RUNS)
+fn best(mut f: impl FnMut()) -> Duration {
+    (0..RUNS)
         .map(|_| {
             let t = Instant::now();
             f();
             t.elapsed()
         })
-        .collect();
-    times.sort();
-    times[RUNS / 2]
+        .min()
+        .expect("at least one run")
 }
 
 /// Clip space of a camera-space point (camera at the origin looking down -z, 60 degrees vertical
@@ -56,15 +55,15 @@ fn main() -> persp_core::Result<()> {
         let mesh = ClipMesh::new(&pos, &tri)?;
         let frags = rasterize(&mesh, res, &opts)?;
         let covered = frags.tri_id.iter().filter(|&&t| t >= 0).count();
-        let t_raster = median(|| drop(rasterize(&mesh, res, &opts).unwrap()));
+        let t_raster = best(|| drop(rasterize(&mesh, res, &opts).unwrap()));
         let attr = Attributes::new(&uv, 2)?;
         let out = interpolate_with_derivatives(frags.view(), &tri, attr, InterpMode::Perspective, Some(threads))?;
-        let t_interp = median(|| drop(interpolate_with_derivatives(frags.view(), &tri, attr, InterpMode::Perspective, Some(threads)).unwrap()));
+        let t_interp = best(|| drop(interpolate_with_derivatives(frags.view(), &tri, attr, InterpMode::Perspective, Some(threads)).unwrap()));
         let pairs = |v: &[f32]| v.as_chunks::<2>().0.to_vec();
         let (uv_px, dx, dy) = (pairs(&out.values), pairs(&out.d_dx), pairs(&out.d_dy));
         for filter in [Filter::Trilinear, Filter::Anisotropic] {
             let sampler = Sampler { filter, ..Default::default() };
-            let t_sample = median(|| drop(sample(&tex, &uv_px, Some((&dx, &dy)), &sampler, Some(threads)).unwrap()));
+            let t_sample = best(|| drop(sample(&tex, &uv_px, Some((&dx, &dy)), &sampler, Some(threads)).unwrap()));
             println!(
                 "{threads} thread(s), {filter:?}: rasterize {:.1} ms + uv & derivatives {:.1} ms + sample {:.1} ms = {:.1} ms ({} of {} pixels on the plane)",
                 t_raster.as_secs_f64() * 1e3,

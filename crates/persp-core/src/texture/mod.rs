@@ -12,7 +12,7 @@
 //! | derivatives | `uv` change per pixel, as [`crate::derivatives`] gives them (sign does not matter) |
 //!
 //! Submodules: [`mip`] builds the chain, [`lod`] picks levels, [`wrap`] maps texel indices,
-//! [`sample`] filters.
+//! [`sample`](mod@sample) filters.
 
 pub mod lod;
 pub mod mip;

@@ -4,8 +4,8 @@
 //! |------------|-------------------|--------|
 //! | `Nearest` | `GL_NEAREST` (min and mag) | 0 |
 //! | `Bilinear` | `GL_LINEAR` (min and mag) | 0 |
-//! | `Trilinear` | `GL_LINEAR_MIPMAP_LINEAR`, mag `GL_LINEAR` | all, by [`lod::isotropic_lod`] |
-//! | `Anisotropic` | the above with `EXT_texture_filter_anisotropic` | all, by [`lod::anisotropic_footprint`] |
+//! | `Trilinear` | `GL_LINEAR_MIPMAP_LINEAR`, mag `GL_LINEAR` | all, by [`super::lod::isotropic_lod`] |
+//! | `Anisotropic` | the above with `EXT_texture_filter_anisotropic` | all, by [`super::lod::anisotropic_footprint`] |
 //!
 //! - Nearest: texel `(floor(u W), floor(v H))`. Linear: `x = u W - 1/2`, `i0 = floor(x)`,
 //!   `alpha = frac(x)`, the four texels `i0, i0 + 1` by `j0, j0 + 1` blended (eq. 8.11); each

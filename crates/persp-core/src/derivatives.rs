@@ -62,11 +62,12 @@ pub fn perspective_gradients(planes: &WeightPlanes, row: usize, col: usize) -> W
     }
 }
 
-/// Screen-space (affine) weight derivatives at pixel `(row, col)` of triangle `t`.
+/// Screen-space (affine) weight derivatives at pixel `(row, col)` of triangle `t`, whose weight
+/// planes are `planes`.
 pub fn affine_gradients(triangles: &TriangleData, planes: &WeightPlanes, t: u32, row: usize, col: usize) -> WeightGradients {
     let pieces = triangles.pieces_of(t);
     if pieces.is_empty() {
-        let w = triangles.vertex_w[t as usize].map(f64::from);
+        let w = triangles.vertex_w(t).map(f64::from);
         return WeightGradients {
             dx: [0, 1, 2].map(|i| w[i] * planes.q[i].a),
             dy: [0, 1, 2].map(|i| w[i] * planes.q[i].b),
@@ -84,9 +85,17 @@ pub fn affine_gradients(triangles: &TriangleData, planes: &WeightPlanes, t: u32,
     g
 }
 
-/// The weight derivatives of pixel `(row, col)`, covered by triangle `t`, in `mode`.
-pub fn weight_gradients(triangles: &TriangleData, t: u32, row: usize, col: usize, mode: InterpMode) -> WeightGradients {
-    match (mode, triangles.planes_of(t)) {
+/// The weight derivatives of pixel `(row, col)`, covered by triangle `t` whose weight planes are
+/// `planes` (`TriangleData::planes_of`; `None` for an edge-on triangle, which covers nothing).
+pub fn weight_gradients(
+    triangles: &TriangleData,
+    planes: Option<&WeightPlanes>,
+    t: u32,
+    row: usize,
+    col: usize,
+    mode: InterpMode,
+) -> WeightGradients {
+    match (mode, planes) {
         (InterpMode::Flat, _) | (_, None) => WeightGradients::default(),
         (InterpMode::Perspective, Some(planes)) => perspective_gradients(planes, row, col),
         (InterpMode::Affine, Some(planes)) => affine_gradients(triangles, planes, t, row, col),
@@ -159,12 +168,18 @@ pub fn interpolate_with_derivatives<I: VertexIndex>(
     let pool = threads::pool(threads::thread_count(threads)?)?;
     pool.install(|| {
         d_dx.par_chunks_mut(width * c).zip(d_dy.par_chunks_mut(width * c)).enumerate().for_each(|(row, (dx_row, dy_row))| {
+            // Runs of pixels share a triangle: its planes are computed once per run.
+            let mut cached: Option<(i32, Option<WeightPlanes>)> = None;
             for col in 0..width {
                 let t = frags.tri_id[row * width + col];
                 if t < 0 || mode == InterpMode::Flat {
                     continue;
                 }
-                let g = weight_gradients(frags.triangles, t as u32, row, col, mode);
+                if cached.is_none_or(|(last, _)| last != t) {
+                    cached = Some((t, frags.triangles.planes_of(t as u32)));
+                }
+                let planes = cached.and_then(|(_, planes)| planes);
+                let g = weight_gradients(frags.triangles, planes.as_ref(), t as u32, row, col, mode);
                 let corners = tri[t as usize];
                 for ch in 0..c {
                     let a = corners.map(|v| attr.values[v as usize * c + ch] as f64);

@@ -40,6 +40,7 @@ pub mod raster;
 pub mod resolve;
 pub mod setup;
 pub mod simd;
+pub mod store;
 pub mod texture;
 pub mod threads;
 pub mod viewport;

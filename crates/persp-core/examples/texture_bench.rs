@@ -1,25 +1,46 @@
 //! Times a textured 1920 x 1080 ground plane: rasterize, interpolate the texture coordinates
 //! with their analytic derivatives, and sample a 1024 x 1024 RGBA sRGB texture, trilinear and
-//! anisotropic (16x), on 1 and 2 threads. Best of 7 runs each (the least disturbed by other load).
+//! anisotropic (16x), on 1 and 2 threads. Wall time: best of 7 runs each (the least disturbed by
+//! other load); CPU time: the process's user + system time over the 7 runs divided by 7 (Linux
+//! `/proc/self/stat`, 10 ms ticks), which other processes on a shared machine do not inflate.
 //!
 //! `cargo run --release -p persp-core --example texture_bench`
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use persp_core::texture::{ColorSpace, Filter, Sampler, Texture, sample};
 use persp_core::{Attributes, ClipMesh, InterpMode, RasterOptions, Resolution, interpolate_with_derivatives, rasterize};
 
 const RUNS: usize = 7;
 
-fn best(mut f: impl FnMut()) -> Duration {
-    (0..RUNS)
+/// Best wall time and mean CPU time (if readable) of `RUNS` runs, in ms.
+fn time(mut f: impl FnMut()) -> (f64, Option<f64>) {
+    let cpu0 = cpu_seconds();
+    let best = (0..RUNS)
         .map(|_| {
             let t = Instant::now();
             f();
             t.elapsed()
         })
         .min()
-        .expect("at least one run")
+        .expect("at least one run");
+    let cpu = cpu0.zip(cpu_seconds()).map(|(a, b)| (b - a) / RUNS as f64 * 1e3);
+    (best.as_secs_f64() * 1e3, cpu)
+}
+
+/// User + system CPU seconds of this process so far (Linux; clock ticks of 1/100 s).
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+fn ms(t: (f64, Option<f64>)) -> String {
+    match t.1 {
+        Some(cpu) => format!("{:.1} ms (cpu {cpu:.0} ms)", t.0),
+        None => format!("{:.1} ms", t.0),
+    }
 }
 
 /// Clip space of a camera-space point (camera at the origin looking down -z, 60 degrees vertical
@@ -55,24 +76,18 @@ fn main() -> persp_core::Result<()> {
         let mesh = ClipMesh::new(&pos, &tri)?;
         let frags = rasterize(&mesh, res, &opts)?;
         let covered = frags.tri_id.iter().filter(|&&t| t >= 0).count();
-        let t_raster = best(|| drop(rasterize(&mesh, res, &opts).unwrap()));
+        let t_raster = time(|| drop(rasterize(&mesh, res, &opts).unwrap()));
         let attr = Attributes::new(&uv, 2)?;
-        let out = interpolate_with_derivatives(frags.view(), &tri, attr, InterpMode::Perspective, Some(threads))?;
-        let t_interp = best(|| drop(interpolate_with_derivatives(frags.view(), &tri, attr, InterpMode::Perspective, Some(threads)).unwrap()));
+        let run = || interpolate_with_derivatives(frags.view(), &tri, attr, InterpMode::Perspective, Some(threads));
+        let out = run()?;
+        let t_interp = time(|| drop(run().unwrap()));
         let pairs = |v: &[f32]| v.as_chunks::<2>().0.to_vec();
         let (uv_px, dx, dy) = (pairs(&out.values), pairs(&out.d_dx), pairs(&out.d_dy));
+        println!("{threads} thread(s): rasterize {}, uv + derivatives {} ({covered} of {} pixels on the plane)", ms(t_raster), ms(t_interp), res.pixels());
         for filter in [Filter::Trilinear, Filter::Anisotropic] {
             let sampler = Sampler { filter, ..Default::default() };
-            let t_sample = best(|| drop(sample(&tex, &uv_px, Some((&dx, &dy)), &sampler, Some(threads)).unwrap()));
-            println!(
-                "{threads} thread(s), {filter:?}: rasterize {:.1} ms + uv & derivatives {:.1} ms + sample {:.1} ms = {:.1} ms ({} of {} pixels on the plane)",
-                t_raster.as_secs_f64() * 1e3,
-                t_interp.as_secs_f64() * 1e3,
-                t_sample.as_secs_f64() * 1e3,
-                (t_raster + t_interp + t_sample).as_secs_f64() * 1e3,
-                covered,
-                res.pixels()
-            );
+            let t_sample = time(|| drop(sample(&tex, &uv_px, Some((&dx, &dy)), &sampler, Some(threads)).unwrap()));
+            println!("  sample {filter:?}: {}; frame {:.1} ms", ms(t_sample), t_raster.0 + t_interp.0 + t_sample.0);
         }
     }
     Ok(())

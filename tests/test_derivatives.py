@@ -107,3 +107,17 @@ def test_one_channel_shapes_flat_and_sign_convention():
     _, ax, ay = persp.interpolate([0.0, 0.0, 1.0, 1.0], frags, tri, "affine", derivatives=True)
     inside = frags.tri_id == 0
     assert np.ptp(ay[inside]) < 1e-6 * np.abs(ay[inside]).max()
+
+
+def test_derivatives_with_out_fill_it_and_check_its_shape():
+    pos = np.array([[-1, -1, 0, 1], [1, -1, 0, 2], [0, 1, 0, 1]], np.float32)
+    tri = np.array([[0, 1, 2]])
+    frags = persp.rasterize(pos, tri, (8, 10))
+    attr = np.array([[1.0, 2.0], [3.0, 4.0], [5.0, 7.0]], np.float32)
+    out = np.full((8, 10, 2), np.nan, np.float32)
+    values, d_dx, d_dy = persp.interpolate(attr, frags, tri, out=out, derivatives=True)
+    assert values is out
+    assert np.array_equal(out, persp.interpolate(attr, frags, tri))
+    assert d_dx.shape == d_dy.shape == (8, 10, 2)
+    with pytest.raises(ValueError, match="out: expected a float32 array of shape"):
+        persp.interpolate(attr, frags, tri, out=np.zeros((8, 10, 3), np.float32), derivatives=True)

@@ -24,9 +24,14 @@ from . import _convert
 from ._persp import Fragments, __version__
 from ._persp import interpolate as _interpolate
 from ._persp import rasterize as _rasterize
+from .lines import draw_wireframe, mesh_edges, rasterize_lines, rasterize_points
 from .texture import Texture, flip_v, texture
 
-__all__ = ["Fragments", "rasterize", "interpolate", "Texture", "texture", "flip_v", "__version__"]
+__all__ = ["Fragments", "rasterize", "interpolate", "__version__"]
+from .mesh import Camera, Material, Mesh, PerspWarning, SHADES, load_mesh, render, save  # noqa: E402
+__all__ += ["Camera", "Material", "Mesh", "PerspWarning", "SHADES", "load_mesh", "render", "save"]
+__all__ += ["rasterize_lines", "rasterize_points", "draw_wireframe", "mesh_edges"]
+__all__ += ["Texture", "texture", "flip_v"]
 
 _CULL = ("none", "back", "front")
 _MODES = ("perspective", "affine", "flat")
@@ -82,6 +87,7 @@ def interpolate(
     mode: str = "perspective",
     *,
     threads: Optional[int] = None,
+    out: Optional[np.ndarray] = None,
     derivatives: bool = False,
 ) -> Any:
     """Interpolate per-vertex attributes over a G-buffer.
@@ -93,6 +99,9 @@ def interpolate(
         mode: "perspective" (default, correct in 3D), "affine" (linear in screen space, OpenGL
             ``noperspective``; on near-clipped triangles linear over each clipped piece, as
             OpenGL does) or "flat" (the value at each triangle's first vertex).
+        threads: as in ``rasterize``.
+        out: a float32 C-contiguous array of the result's shape to write into (every value is
+            written), so that repeated frames reuse memory; it is returned.
         derivatives: also return the analytic screen-space derivatives, ``(values, d_dx, d_dy)``
             of the same shape: ``d_dx`` per pixel to the right, ``d_dy`` per pixel *down* (one
             image row; GLSL's ``dFdy`` is ``-d_dy``). Zero for "flat" and empty pixels.
@@ -106,7 +115,22 @@ def interpolate(
     attr = _convert.float_rows(attr, "attr", None)
     tri = _convert.index_rows(tri, "tri", 3)
     mode = _convert.choice(mode, "mode", _MODES)
-    out = _interpolate(attr, frags, tri, mode, _convert.threads(threads), bool(derivatives))
+    target = None
+    if out is not None:
+        if not isinstance(out, np.ndarray) or out.dtype != np.float32:
+            raise TypeError(f"out: expected a float32 numpy array, got {type(out).__name__}")
+        target = out[..., None] if one_channel and out.ndim == 2 else out
+        if target.ndim != 3:
+            raise ValueError(f"out: expected an (H, W, C) array, got shape {out.shape}")
     if derivatives:
-        return tuple(v[..., 0] if one_channel else v for v in out)
-    return out[..., 0] if one_channel else out
+        values, d_dx, d_dy = _interpolate(attr, frags, tri, mode, _convert.threads(threads), None, True)
+        if target is not None:
+            if target.shape != values.shape:
+                raise ValueError(f"out: expected a float32 array of shape {values.shape}, got {out.shape}")
+            target[...] = values
+        squeeze = (lambda v: v[..., 0]) if one_channel else (lambda v: v)
+        return (squeeze(values) if out is None else out), squeeze(d_dx), squeeze(d_dy)
+    values = _interpolate(attr, frags, tri, mode, _convert.threads(threads), target)
+    if out is not None:
+        return out
+    return values[..., 0] if one_channel else values

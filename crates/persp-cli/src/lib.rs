@@ -4,8 +4,10 @@
 mod compare;
 mod demo;
 mod demo_scene;
+mod info;
 mod label;
 mod output;
+mod render;
 
 use clap::{Parser, Subcommand};
 
@@ -20,6 +22,8 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     Demo(demo::Args),
+    Render(render::Args),
+    Info(info::Args),
     Compare(compare::Args),
 }
 
@@ -39,6 +43,8 @@ where
     };
     let result = match cli.command {
         Command::Demo(args) => demo::run(args),
+        Command::Render(args) => render::run(args),
+        Command::Info(args) => info::run(args),
         Command::Compare(args) => compare::run(args),
     };
     match result {

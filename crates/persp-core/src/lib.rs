@@ -26,6 +26,7 @@
 //! ```
 
 pub mod binning;
+pub mod camera;
 pub mod clip;
 pub mod derivatives;
 pub mod edge;
@@ -35,6 +36,7 @@ pub mod fragments;
 pub mod input;
 pub mod interpolate;
 pub mod limits;
+pub mod lines;
 pub mod pipeline;
 pub mod raster;
 pub mod resolve;
@@ -45,10 +47,14 @@ pub mod texture;
 pub mod threads;
 pub mod viewport;
 
+pub use camera::{Camera, Projection};
 pub use derivatives::{Interpolated, interpolate_with_derivatives};
 pub use error::{Error, ErrorKind, Result};
 pub use fragments::{TriangleData, Fragments, FragmentsRef, GBufferMut};
+/// The vector types of [`camera`]'s API.
+pub use glam;
 pub use input::{ClipMesh, CullMode, Resolution, VertexIndex};
-pub use interpolate::{Attributes, InterpMode, interpolate};
+pub use interpolate::{Attributes, InterpMode, interpolate, interpolate_into};
+pub use lines::{ClipSegments, LineOptions, PointOptions, draw_wireframe, mesh_edges, rasterize_lines, rasterize_lines_over, rasterize_points, rasterize_points_over};
 pub use pipeline::{RasterOptions, rasterize, rasterize_into};
 pub use texture::{ColorSpace, Filter, Sampler, Texture, Wrap};

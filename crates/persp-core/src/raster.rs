@@ -35,8 +35,30 @@ impl Default for TileScratch {
     }
 }
 
+impl TileScratch {
+    /// Every pixel empty, at infinite depth.
+    pub fn clear(&mut self) {
+        self.depth.fill(f32::INFINITY);
+        self.id.fill(EMPTY);
+    }
+}
+
 /// Rasterizes the pieces of `bin` into the tile spanning inclusive `rows` and `cols`.
 pub fn raster_tile(
+    rows: (i64, i64),
+    cols: (i64, i64),
+    bin: &[u32],
+    batches: &[SetupBatch],
+    scratch: &mut TileScratch,
+    simd: bool,
+) {
+    scratch.clear();
+    raster_tile_over(rows, cols, bin, batches, scratch, simd);
+}
+
+/// [`raster_tile`] over what `scratch` already holds: pieces must beat the depths there, so a
+/// caller can seed the tile from an existing G-buffer (`lines` draws over triangles this way).
+pub fn raster_tile_over(
     rows: (i64, i64),
     cols: (i64, i64),
     bin: &[u32],
@@ -69,9 +91,12 @@ fn raster_tile_generic(
     batches: &[SetupBatch],
     scratch: &mut TileScratch,
 ) {
-    scratch.depth.fill(f32::INFINITY);
-    scratch.id.fill(EMPTY);
-    for &entry in bin {
+    for (k, &entry) in bin.iter().enumerate() {
+        // Pieces are scattered through memory (a bin lists every fourth, every hundredth...):
+        // fetch the one a few entries ahead while this one is rasterized.
+        if let Some(&ahead) = bin.get(k + PREFETCH_AHEAD) {
+            prefetch(lookup(batches, ahead).0);
+        }
         let (piece, full) = lookup(batches, entry);
         let [br0, br1, bc0, bc1] = piece.bbox.map(i64::from);
         let (r0, r1) = (rows.0.max(br0), rows.1.min(br1));
@@ -103,6 +128,27 @@ fn raster_tile_generic(
             );
         }
     }
+}
+
+/// How many bin entries ahead `raster_tile` prefetches.
+const PREFETCH_AHEAD: usize = 4;
+
+/// Asks for the cache lines of `piece` (a hint: no effect on results).
+#[inline(always)]
+fn prefetch(piece: &CoverageTri) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p = (piece as *const CoverageTri).cast::<i8>();
+        // SAFETY: a prefetch never faults and reads nothing; SSE is part of the x86_64 baseline.
+        #[allow(unused_unsafe)]
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p);
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = piece;
 }
 
 /// Pieces spanning fewer columns than this in a tile are covered pixel by pixel.

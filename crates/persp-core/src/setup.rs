@@ -53,7 +53,7 @@ impl Plane {
         self.a * col + row_part
     }
 
-    fn scaled_sum(planes: &[Plane; 3], s: [f64; 3]) -> Plane {
+    pub(crate) fn scaled_sum(planes: &[Plane; 3], s: [f64; 3]) -> Plane {
         let mut p = Plane::default();
         for (q, s) in planes.iter().zip(s) {
             p.a += s * q.a;
@@ -149,6 +149,9 @@ impl SetupContext {
             Clipped::Outside => {}
             Clipped::Inside => {
                 let pixel = corners.map(|c| self.viewport.to_pixel(c[0] as f64, c[1] as f64, c[3] as f64));
+                if self.culled_early(&pixel) {
+                    return;
+                }
                 if let Some(piece) = self.snap(pixel) {
                     if let Some(depth) = self.depth_plane(corners) {
                         out.coverage.push(piece.with(depth, parent));
@@ -171,6 +174,19 @@ impl SetupContext {
         }
     }
 
+    /// Culling of a triangle in front of the camera from its projected corners, before any other
+    /// work. With every `w_i > 0`, `det M = w0 w1 w2 * 2 area_ndc`, so the sign of the pixel-space
+    /// area (y down, hence negated) is the sign `depth_plane` tests; the two can differ only for a
+    /// triangle of area ~0, which covers nothing either way.
+    fn culled_early(&self, px: &[[f64; 2]; 3]) -> bool {
+        let area_y_down = (px[1][0] - px[0][0]) * (px[2][1] - px[0][1]) - (px[2][0] - px[0][0]) * (px[1][1] - px[0][1]);
+        match self.cull {
+            CullMode::None => false,
+            CullMode::Back => area_y_down > 0.0,
+            CullMode::Front => area_y_down < 0.0,
+        }
+    }
+
     /// The `z/w` plane of a triangle, or `None` if it is culled or edge-on.
     fn depth_plane(&self, corners: &[[f32; 4]; 3]) -> Option<Plane> {
         let planes = WeightPlanes::new(&self.viewport, corners)?;
@@ -183,7 +199,7 @@ impl SetupContext {
     }
 
     /// Snaps one piece; `None` if it can cover no pixel center.
-    fn snap(&self, pixel: [[f64; 2]; 3]) -> Option<SnappedPiece> {
+    pub(crate) fn snap(&self, pixel: [[f64; 2]; 3]) -> Option<SnappedPiece> {
         let mut s = pixel.map(|p| [snap(p[0]), snap(p[1])]);
         let (w, h) = (self.res.width() as i64, self.res.height() as i64);
         let min = |k: usize| s[0][k].min(s[1][k]).min(s[2][k]);
@@ -210,13 +226,13 @@ impl SetupContext {
 }
 
 /// A piece's coverage before its depth plane is known.
-struct SnappedPiece {
+pub(crate) struct SnappedPiece {
     edges: [Edge; 3],
     bbox: [i32; 4],
 }
 
 impl SnappedPiece {
-    fn with(self, depth: Plane, parent: u32) -> CoverageTri {
+    pub(crate) fn with(self, depth: Plane, parent: u32) -> CoverageTri {
         CoverageTri { edges: self.edges, bbox: self.bbox, depth, parent }
     }
 }

@@ -3,6 +3,8 @@
 
 mod convert;
 mod errors;
+mod lines;
+mod mesh;
 mod raster;
 mod texture;
 mod tools;
@@ -17,6 +19,8 @@ fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(raster::rasterize, m)?)?;
     m.add_function(wrap_pyfunction!(raster::interpolate, m)?)?;
     tools::register(m)?;
+    mesh::register(m)?;
+    lines::register(m)?;
     texture::register(m)?;
     Ok(())
 }

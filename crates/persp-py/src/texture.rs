@@ -1,14 +1,18 @@
-//! `Texture` and `texture`, mirroring `persp_core::texture`. Array dtypes and shapes are coerced
-//! in `python/persp/texture.py`; here they are checked again for size, naming the argument.
+//! `Texture` and `texture`, mirroring `persp_core::texture`, and the derivatives of
+//! `interpolate(..., derivatives=True)` that texturing needs (`persp_core::derivatives`). Array
+//! dtypes and shapes are coerced in `python/persp/texture.py`; here they are checked again for
+//! size, naming the argument.
 
 use numpy::ndarray::Array3;
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
 use persp_core::texture::{ColorSpace, Filter, Level, Sampler, Wrap, sample};
+use persp_core::{Attributes, FragmentsRef, InterpMode};
 use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 
 use crate::convert::rows;
 use crate::errors::to_py;
+use crate::raster::Indices;
 
 /// A texture with its mip chain (linear f32 texels), built once and sampled many times.
 #[pyclass(frozen, name = "Texture", module = "persp._persp")]
@@ -131,6 +135,34 @@ fn texture<'py>(
     Ok(numpy::ndarray::Array2::from_shape_vec((coords.len(), c), values)
         .map_err(|e| PyValueError::new_err(e.to_string()))?
         .into_pyarray(py))
+}
+
+/// `persp.interpolate(..., derivatives=True)`: `(values, d_dx, d_dy)`, each `(H, W, C)` (the
+/// derivatives texturing needs; the argument checks are `persp_core::interpolate`'s).
+pub fn interpolate_with_derivatives<'py>(
+    py: Python<'py>,
+    view: FragmentsRef,
+    tri: &Indices<'py>,
+    attr: Attributes,
+    mode: InterpMode,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let out = match tri {
+        Indices::I32(t) => {
+            let t = rows::<i32, 3>(t, "tri")?;
+            py.detach(|| persp_core::interpolate_with_derivatives(view, t, attr, mode, threads))
+        }
+        Indices::I64(t) => {
+            let t = rows::<i64, 3>(t, "tri")?;
+            py.detach(|| persp_core::interpolate_with_derivatives(view, t, attr, mode, threads))
+        }
+    }
+    .map_err(to_py)?;
+    let shape = (view.res.height(), view.res.width(), attr.channels);
+    let array = |v: Vec<f32>| -> PyResult<Bound<'py, PyArray3<f32>>> {
+        Ok(Array3::from_shape_vec(shape, v).map_err(|e| PyValueError::new_err(e.to_string()))?.into_pyarray(py))
+    };
+    Ok((array(out.values)?, array(out.d_dx)?, array(out.d_dy)?).into_pyobject(py)?.into_any())
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -25,11 +25,13 @@ from ._persp import Fragments, __version__
 from ._persp import interpolate as _interpolate
 from ._persp import rasterize as _rasterize
 from .lines import draw_wireframe, mesh_edges, rasterize_lines, rasterize_points
+from .texture import Texture, flip_v, texture
 
 __all__ = ["Fragments", "rasterize", "interpolate", "__version__"]
 from .mesh import Camera, Material, Mesh, PerspWarning, SHADES, load_mesh, render, save  # noqa: E402
 __all__ += ["Camera", "Material", "Mesh", "PerspWarning", "SHADES", "load_mesh", "render", "save"]
 __all__ += ["rasterize_lines", "rasterize_points", "draw_wireframe", "mesh_edges"]
+__all__ += ["Texture", "texture", "flip_v"]
 
 _CULL = ("none", "back", "front")
 _MODES = ("perspective", "affine", "flat")
@@ -86,7 +88,8 @@ def interpolate(
     *,
     threads: Optional[int] = None,
     out: Optional[np.ndarray] = None,
-) -> np.ndarray:
+    derivatives: bool = False,
+) -> Any:
     """Interpolate per-vertex attributes over a G-buffer.
 
     Args:
@@ -99,6 +102,9 @@ def interpolate(
         threads: as in ``rasterize``.
         out: a float32 C-contiguous array of the result's shape to write into (every value is
             written), so that repeated frames reuse memory; it is returned.
+        derivatives: also return the analytic screen-space derivatives, ``(values, d_dx, d_dy)``
+            of the same shape: ``d_dx`` per pixel to the right, ``d_dy`` per pixel *down* (one
+            image row; GLSL's ``dFdy`` is ``-d_dy``). Zero for "flat" and empty pixels.
 
     Returns:
         (H, W, C) float32 (or (H, W) for a 1-D ``attr``); 0 where no triangle covers the pixel.
@@ -116,6 +122,14 @@ def interpolate(
         target = out[..., None] if one_channel and out.ndim == 2 else out
         if target.ndim != 3:
             raise ValueError(f"out: expected an (H, W, C) array, got shape {out.shape}")
+    if derivatives:
+        values, d_dx, d_dy = _interpolate(attr, frags, tri, mode, _convert.threads(threads), None, True)
+        if target is not None:
+            if target.shape != values.shape:
+                raise ValueError(f"out: expected a float32 array of shape {values.shape}, got {out.shape}")
+            target[...] = values
+        squeeze = (lambda v: v[..., 0]) if one_channel else (lambda v: v)
+        return (squeeze(values) if out is None else out), squeeze(d_dx), squeeze(d_dy)
     values = _interpolate(attr, frags, tri, mode, _convert.threads(threads), target)
     if out is not None:
         return out

@@ -1,6 +1,6 @@
 """Type stubs of the native module persp._persp (use the documented wrappers in `persp`)."""
 
-from typing import Optional, Tuple
+from typing import Any, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -41,7 +41,8 @@ def interpolate(
     mode: str,
     threads: Optional[int],
     out: Optional[npt.NDArray[np.float32]],
-) -> npt.NDArray[np.float32]: ...
+    derivatives: bool = False,
+) -> Any: ...
 def cli_main(argv: list[str]) -> int: ...
 def stream_fill(buf: npt.NDArray[np.uint8], value: int, threads: int) -> None: ...
 
@@ -131,3 +132,34 @@ def draw_wireframe(
     simd: bool,
 ) -> Fragments: ...
 def mesh_edges(tri: npt.NDArray[np.integer]) -> npt.NDArray[np.int64]: ...
+
+# --- textures (wrapped by persp/texture.py) ---
+
+class Texture:
+    """A texture with its mip chain (`persp.Texture` wraps it)."""
+
+    def __init__(self, image: npt.NDArray[Any], color_space: str) -> None: ...
+    @staticmethod
+    def from_levels(levels: List[npt.NDArray[np.float32]]) -> "Texture": ...
+    @property
+    def width(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+    @property
+    def channels(self) -> int: ...
+    @property
+    def level_count(self) -> int: ...
+    def level(self, i: int) -> npt.NDArray[np.float32]: ...
+
+def texture(
+    tex: Texture,
+    uv: npt.NDArray[np.float32],
+    uv_dx: Optional[npt.NDArray[np.float32]],
+    uv_dy: Optional[npt.NDArray[np.float32]],
+    filter: str,
+    wrap_u: str,
+    wrap_v: str,
+    border: Tuple[float, float, float, float],
+    max_anisotropy: int,
+    threads: Optional[int],
+) -> npt.NDArray[np.float32]: ...

@@ -1,6 +1,7 @@
 //! The `persp` command line. One subcommand per module; [`run`] parses and dispatches, so the
 //! cargo binary and the Python console script are the same program.
 
+mod compare;
 mod demo;
 mod demo_scene;
 mod info;
@@ -23,6 +24,7 @@ enum Command {
     Demo(demo::Args),
     Render(render::Args),
     Info(info::Args),
+    Compare(compare::Args),
 }
 
 /// Runs the command line with `args` (program name first) and returns the process exit code.
@@ -43,6 +45,7 @@ where
         Command::Demo(args) => demo::run(args),
         Command::Render(args) => render::run(args),
         Command::Info(args) => info::run(args),
+        Command::Compare(args) => compare::run(args),
     };
     match result {
         Ok(()) => 0,

@@ -28,6 +28,7 @@
 pub mod binning;
 pub mod camera;
 pub mod clip;
+pub mod derivatives;
 pub mod edge;
 pub mod error;
 pub mod fixed;
@@ -42,10 +43,12 @@ pub mod resolve;
 pub mod setup;
 pub mod simd;
 pub mod store;
+pub mod texture;
 pub mod threads;
 pub mod viewport;
 
 pub use camera::{Camera, Projection};
+pub use derivatives::{Interpolated, interpolate_with_derivatives};
 pub use error::{Error, ErrorKind, Result};
 pub use fragments::{TriangleData, Fragments, FragmentsRef, GBufferMut};
 /// The vector types of [`camera`]'s API.
@@ -54,3 +57,4 @@ pub use input::{ClipMesh, CullMode, Resolution, VertexIndex};
 pub use interpolate::{Attributes, InterpMode, interpolate, interpolate_into};
 pub use lines::{ClipSegments, LineOptions, PointOptions, draw_wireframe, mesh_edges, rasterize_lines, rasterize_lines_over, rasterize_points, rasterize_points_over};
 pub use pipeline::{RasterOptions, rasterize, rasterize_into};
+pub use texture::{ColorSpace, Filter, Sampler, Texture, Wrap};

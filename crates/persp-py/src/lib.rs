@@ -6,6 +6,7 @@ mod errors;
 mod lines;
 mod mesh;
 mod raster;
+mod texture;
 mod tools;
 
 use pyo3::prelude::*;
@@ -20,5 +21,6 @@ fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     tools::register(m)?;
     mesh::register(m)?;
     lines::register(m)?;
+    texture::register(m)?;
     Ok(())
 }

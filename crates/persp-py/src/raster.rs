@@ -157,7 +157,7 @@ impl Fragments {
 }
 
 #[pyfunction]
-#[pyo3(signature = (attr, frags, tri, mode, threads, out))]
+#[pyo3(signature = (attr, frags, tri, mode, threads, out, derivatives=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn interpolate<'py>(
     py: Python<'py>,
@@ -167,7 +167,8 @@ pub fn interpolate<'py>(
     mode: &str,
     threads: Option<usize>,
     out: Option<Bound<'py, PyArray3<f32>>>,
-) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    derivatives: bool,
+) -> PyResult<Bound<'py, PyAny>> {
     let mode = mode.parse::<InterpMode>().map_err(to_py)?;
     let channels = attr.shape()[1];
     let values = attr.as_slice().map_err(|_| PyValueError::new_err("attr: expected a C-contiguous array"))?;
@@ -182,6 +183,9 @@ pub fn interpolate<'py>(
         triangles: &frags.triangles,
     };
     let (h, w) = (frags.res.height(), frags.res.width());
+    if derivatives {
+        return crate::texture::interpolate_with_derivatives(py, view, &tri, attr, mode, threads);
+    }
     let Some(out) = out else {
         // A fresh output: calloc'd by the core (ordinary stores suit fresh pages), moved into
         // numpy without a copy; an impossible size is a MemoryError, not an abort.
@@ -198,7 +202,8 @@ pub fn interpolate<'py>(
         .map_err(to_py)?;
         return Ok(Array3::from_shape_vec((h, w, channels), values)
             .map_err(|e| PyValueError::new_err(e.to_string()))?
-            .into_pyarray(py));
+            .into_pyarray(py)
+            .into_any());
     };
     if out.shape() != [h, w, channels] {
         return Err(PyValueError::new_err(format!(
@@ -222,7 +227,7 @@ pub fn interpolate<'py>(
         }
         .map_err(to_py)?;
     }
-    Ok(out)
+    Ok(out.into_any())
 }
 
 use numpy::PyUntypedArrayMethods;

@@ -13,7 +13,10 @@
 //! 7. [`resolve`]: per pixel, the winner's weights, `z/w` and `w` into [`Fragments`].
 //! 8. [`interpolate`](mod@interpolate): attributes, perspective / affine / flat.
 //!
-//! [`pipeline`] is the only module that calls them in order.
+//! [`pipeline`] is the only module that calls them in order. Built on them:
+//! [`derivatives`] (analytic screen-space derivatives of interpolated attributes), [`texture`]
+//! (mip-mapped, anisotropic sampling), [`lines`] (segments and points through the same tiles
+//! and depth test), [`camera`] (look-at, orthographic, OpenCV pinhole to clip space).
 //!
 //! ```
 //! use persp_core::*;

@@ -285,7 +285,7 @@ class Camera:
 
 
 def render(mesh: Any, camera: Optional[Camera] = None, size: Tuple[int, int] = (512, 512), shade: str = "lambert", *,
-           background: Union[str, Sequence[float]] = "white", cull: str = "none", filter: str = "bilinear",
+           background: Union[str, Sequence[float]] = "white", cull: str = "none", filter: str = "trilinear",
            colormap: str = "viridis", legend: bool = False, gbuffer: bool = False,
            threads: Optional[int] = None) -> Union[np.ndarray, Tuple[np.ndarray, Dict[str, np.ndarray]]]:
     """Render a mesh to a float32 image in 0..1.
@@ -298,7 +298,7 @@ def render(mesh: Any, camera: Optional[Camera] = None, size: Tuple[int, int] = (
             lambert, phong.
         background: "white", "black", "transparent" (adds alpha), "#rrggbb" or an RGB triple.
         cull: "none", "back" or "front".
-        filter: texture filter, "nearest" or "bilinear".
+        filter: texture filter: "nearest", "bilinear", "trilinear" (mip-mapped, default) or "anisotropic".
         colormap: depth coloring, "viridis" or "gray" (one channel).
         legend: draw the depth range into "depth" images.
         gbuffer: also return a dict of every G-buffer array (tri_id, bary, depth, w, view_depth,

@@ -72,8 +72,8 @@ pub struct Args {
     /// albedo, normals, normals-camera, depth, uv, triangle, bary, lambert, phong.
     #[arg(long, default_value = "lambert")]
     shade: Shade,
-    /// Texture filter: nearest or bilinear.
-    #[arg(long, default_value = "bilinear")]
+    /// Texture filter: nearest, bilinear, trilinear (mip-mapped) or anisotropic (up to 16x).
+    #[arg(long, default_value = "trilinear")]
     filter: Filter,
     /// Depth colormap: viridis (with a legend) or gray (one channel, 16-bit PNG).
     #[arg(long, default_value = "viridis")]

@@ -3,6 +3,7 @@
 
 use persp_core::{
     Attributes, Camera, ClipMesh, CullMode, InterpMode, RasterOptions, Resolution, interpolate,
+    derivatives::interpolate_with_derivatives,
     lines::{LineOptions, draw_wireframe},
     rasterize,
 };
@@ -11,7 +12,7 @@ use crate::array::{Array, ArrayData};
 use crate::error::{IoError, Result};
 use crate::mesh::{Mesh, face_normal};
 use crate::shade::legend::Canvas;
-use crate::shade::sample::Filter;
+use crate::shade::sample::{self, Filter};
 use crate::shade::{self, Colormap, Shade, Surface};
 
 /// What is behind the mesh.
@@ -174,10 +175,21 @@ pub fn render(
                 .collect()
         }
     };
-    let uv = mesh
-        .uvs()
-        .map(|u| interp(u.as_flattened(), 2))
-        .transpose()?;
+    let textured = mesh.uvs().is_some() && mesh.materials().iter().any(|m| m.texture.is_some());
+    let (uv, texels) = match mesh.uvs() {
+        Some(u) if textured => {
+            // Analytic uv derivatives give the textures their level of detail.
+            let d = interpolate_with_derivatives(frags.view(), tri, Attributes::new(u.as_flattened(), 2)?, InterpMode::Perspective, opts.threads)?;
+            let texels = mesh
+                .materials()
+                .iter()
+                .map(|m| m.texture.as_ref().map(|tex| sample::sample_all(tex, &d.values, &d.d_dx, &d.d_dy, opts.filter, opts.threads)).transpose())
+                .collect::<Result<Vec<_>>>()?;
+            (Some(d.values), texels)
+        }
+        Some(u) => (Some(interp(u.as_flattened(), 2)?), Vec::new()),
+        None => (None, Vec::new()),
+    };
     let color = mesh
         .colors()
         .map(|c| interp(c.as_flattened(), 4))
@@ -189,13 +201,14 @@ pub fn render(
         normal: &normal,
         uv: uv.as_deref(),
         color: color.as_deref(),
+        texels: &texels,
     };
     let (view_depth, depth_range) = shade::view_depth(&surface, camera);
     let (h, w) = (res.height(), res.width());
     let mut rgba = if opts.shade == Shade::Depth {
         shade::depth_image(&frags.tri_id, &view_depth, depth_range, opts.colormap)
     } else {
-        shade::shade(&surface, mesh, camera, opts.shade, opts.filter)
+        shade::shade(&surface, mesh, camera, opts.shade)
     };
     if opts.shade == Shade::Depth
         && opts.colormap == Colormap::Viridis

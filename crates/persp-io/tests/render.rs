@@ -318,3 +318,38 @@ fn the_wireframe_follows_the_edges_and_only_them() {
     let side = corners[1].0 - corners[0].0;
     assert!(painted as f64 >= 3.0 * side, "only {painted} wire pixels for sides of {side:.1} px");
 }
+
+#[test]
+fn textured_albedo_is_mip_mapped_when_minified() {
+    // A 256 x 256 one-texel checker tiled 4 times over the square: about 20 texels per pixel at
+    // this size. Trilinear sampling (the default) must average it to its mean; nearest aliases
+    // to pure black and white. The reference is the texture's mean, known in closed form.
+    let n = 256usize;
+    let texels = (0..n * n).map(|i| if (i % n + i / n) % 2 == 0 { [255u8; 4] } else { [0, 0, 0, 255] }).collect();
+    let texture = std::sync::Arc::new(Texture { width: n as u32, height: n as u32, texels });
+    let (square, _) = tilted_square(1.0, 0.0);
+    let data = MeshData {
+        positions: square.positions().to_vec(),
+        uvs: Some(vec![[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]]),
+        triangles: square.triangles().to_vec(),
+        materials: vec![Material { diffuse: [1.0; 4], texture: Some(texture), ..Material::default() }],
+        ..Default::default()
+    };
+    let mesh = Mesh::new(data).unwrap();
+    let gray = |filter: Filter| {
+        let out = run(&mesh, RenderOptions { shade: Shade::Albedo, filter, ..Default::default() });
+        let ids = match out.gbuffer.iter().find(|a| a.name() == "tri_id").unwrap().data() {
+            ArrayData::I32(v) => v.clone(),
+            _ => unreachable!(),
+        };
+        let img = f32s(&out.image).to_vec();
+        let c = out.image.shape()[2];
+        ids.iter().enumerate().filter(|(_, t)| **t >= 0).map(|(p, _)| img[p * c]).collect::<Vec<f32>>()
+    };
+    let trilinear = gray(Filter::Trilinear);
+    assert!(trilinear.len() > 200);
+    let worst = trilinear.iter().map(|v| (v - 0.5).abs()).fold(0.0, f32::max);
+    assert!(worst < 0.05, "trilinear should average the checker to 0.5, off by {worst}");
+    let nearest = gray(Filter::Nearest);
+    assert!(nearest.iter().all(|&v| v == 0.0 || v == 1.0), "nearest reads single texels");
+}

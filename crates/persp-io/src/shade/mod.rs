@@ -25,7 +25,6 @@ use persp_core::glam::{DVec3, Vec3};
 
 use crate::error::{IoError, Result};
 use crate::mesh::Mesh;
-use sample::Filter;
 
 /// What the image shows (module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -132,6 +131,9 @@ pub struct Surface<'a> {
     pub uv: Option<&'a [f32]>,
     /// 4 per pixel, where the mesh has vertex colors.
     pub color: Option<&'a [f32]>,
+    /// Per material: its texture sampled at every pixel (`sample::sample_all`), where it has
+    /// one and the mesh has uvs.
+    pub texels: &'a [Option<Vec<[f32; 4]>>],
 }
 
 /// Checks that the mesh has what `shade` needs.
@@ -168,7 +170,7 @@ fn point(v: &[f32], p: usize) -> DVec3 {
 
 /// The RGBA image (alpha 1 where covered, 0 elsewhere) for one of the color modes; depth goes
 /// through [`depth_image`].
-pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade, filter: Filter) -> Vec<f32> {
+pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade) -> Vec<f32> {
     let rotation = camera.view;
     let (eye, fwd) = (camera.eye(), camera.forward());
     let mut out = vec![0.0f32; s.tri_id.len() * 4];
@@ -190,7 +192,7 @@ pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade, filter: Fi
             Shade::Triangle => color::id_color(t as u32),
             Shade::Bary => s.bary[p],
             Shade::Albedo | Shade::Lambert | Shade::Phong | Shade::Depth => {
-                let a = albedo(s, mesh, p, t as usize, filter);
+                let a = albedo(s, mesh, p, t as usize);
                 let a = Vec3::new(a[0], a[1], a[2]);
                 if shade == Shade::Albedo {
                     a.to_array()
@@ -220,11 +222,11 @@ pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade, filter: Fi
 }
 
 /// Material diffuse x texture x vertex color at pixel `p` of triangle `t`.
-fn albedo(s: &Surface, mesh: &Mesh, p: usize, t: usize, filter: Filter) -> [f32; 4] {
-    let m = &mesh.materials()[mesh.material_ids()[t] as usize];
-    let mut c = m.diffuse;
-    if let (Some(tex), Some(uv)) = (&m.texture, s.uv) {
-        let texel = sample::sample(tex, [uv[2 * p], uv[2 * p + 1]], filter);
+fn albedo(s: &Surface, mesh: &Mesh, p: usize, t: usize) -> [f32; 4] {
+    let material = mesh.material_ids()[t] as usize;
+    let mut c = mesh.materials()[material].diffuse;
+    if let Some(Some(texels)) = s.texels.get(material) {
+        let texel = texels[p];
         c = std::array::from_fn(|k| c[k] * texel[k]);
     }
     if let Some(col) = s.color {

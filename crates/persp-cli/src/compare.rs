@@ -23,7 +23,9 @@ use crate::output::{Rgb8, write_png};
 /// Example: `persp compare -o compare.png --size 480x300`
 #[derive(clap::Args)]
 pub struct Args {
-    /// The scene: "plane", the checkerboard ground plane of `persp demo` (the only one so far).
+    /// The scene: "plane", the checkerboard ground plane of `persp demo`, or a mesh file with
+    /// texture coordinates (OBJ, PLY, glTF/GLB), framed as `persp render` frames it and textured
+    /// with its first material's texture (the checker where it has none).
     #[arg(default_value = "plane")]
     scene: String,
     /// Output PNG.
@@ -55,20 +57,15 @@ const CELLS: usize = 2;
 const TEXELS_PER_CELL: usize = 64;
 
 pub fn run(args: Args) -> Result<()> {
-    if args.scene != "plane" {
-        bail!("scene {:?}: only the built-in \"plane\" is available (mesh files are not supported yet)", args.scene);
-    }
     let filter = args.filter.parse::<Filter>()?;
     let (width, height) = args.size;
     let res = Resolution::new(height as i64, width as i64)?;
-    let scene = demo_scene::build(width as f32 / height as f32);
-    // The ground plane alone: the triangles whose vertices carry the checker flag.
-    let tri: Vec<[u32; 3]> =
-        scene.tri.iter().copied().filter(|t| scene.attr[t[0] as usize * CHANNELS + CHECKER_FLAG] > 0.5).collect();
-    // Texture coordinates: ground x and z, one texture tile per 2 x 2 unit cells (as `persp demo`).
-    let uv: Vec<f32> = scene.attr.chunks_exact(CHANNELS).flat_map(|a| [a[WORLD_X] / CELLS as f32, a[WORLD_Z] / CELLS as f32]).collect();
-    let frags = rasterize(&ClipMesh::new(&scene.clip, &tri)?, res, &RasterOptions { threads: args.threads, ..Default::default() })?;
-    let tex = checker_texture()?;
+    let Scene { clip, tri, uv, tex } = if args.scene == "plane" {
+        plane(width as f32 / height as f32)?
+    } else {
+        mesh_file(&args.scene, res)?
+    };
+    let frags = rasterize(&ClipMesh::new(&clip, &tri)?, res, &RasterOptions { threads: args.threads, ..Default::default() })?;
     let sampler = Sampler { filter, ..Default::default() };
     let mut figure = Rgb8::new(3 * width + BAR_COLUMN, TITLE_BAND + height + FOOTER_BAND, BACKGROUND);
     let mut coords = Vec::new();
@@ -77,9 +74,9 @@ pub fn run(args: Args) -> Result<()> {
         let [uv, dx, dy] = [&out.values, &out.d_dx, &out.d_dy].map(|v| pairs(v));
         let rgb = sample(&tex, uv, Some((dx, dy)), &sampler, args.threads)?;
         let mut panel = Rgb8::new(width, height, SKY);
-        for (p, texel) in rgb.chunks_exact(3).enumerate() {
+        for (p, texel) in rgb.chunks_exact(tex.channels()).enumerate() {
             if frags.tri_id[p] >= 0 {
-                panel.data[p] = srgb8(texel);
+                panel.data[p] = srgb8(&texel[..3]);
             }
         }
         figure.blit(&panel, i * width, TITLE_BAND);
@@ -122,6 +119,46 @@ pub fn run(args: Args) -> Result<()> {
     println!("{summary}");
     println!("wrote {} ({} x {})", args.output.display(), figure.width, figure.height);
     Ok(())
+}
+
+/// What `compare` renders: clip-space vertices, triangles, uv (glTF convention, 2 a vertex) and
+/// the texture.
+struct Scene {
+    clip: Vec<[f32; 4]>,
+    tri: Vec<[u32; 3]>,
+    uv: Vec<f32>,
+    tex: Texture,
+}
+
+/// The ground plane of `persp demo`, with its x and z as texture coordinates.
+fn plane(aspect: f32) -> Result<Scene> {
+    let scene = demo_scene::build(aspect);
+    // The ground plane alone: the triangles whose vertices carry the checker flag.
+    let tri = scene.tri.iter().copied().filter(|t| scene.attr[t[0] as usize * CHANNELS + CHECKER_FLAG] > 0.5).collect();
+    // Texture coordinates: ground x and z, one texture tile per 2 x 2 unit cells (as `persp demo`).
+    let uv = scene.attr.chunks_exact(CHANNELS).flat_map(|a| [a[WORLD_X] / CELLS as f32, a[WORLD_Z] / CELLS as f32]).collect();
+    Ok(Scene { clip: scene.clip, tri, uv, tex: checker_texture()? })
+}
+
+/// A mesh file with uvs, framed from the front as `persp render` does by default.
+fn mesh_file(path: &str, res: Resolution) -> Result<Scene> {
+    let aspect = res.width() as f64 / res.height() as f64;
+    let loaded = persp_io::load_mesh(path)?;
+    for w in &loaded.warnings {
+        eprintln!("persp: warning: {w}");
+    }
+    let mesh = loaded.mesh;
+    let Some(mesh_uv) = mesh.uvs() else { bail!("{path}: the mesh has no texture coordinates to compare") };
+    let camera = persp_io::views::framed(&mesh, None, false, persp_io::views::DEFAULT_FOV, aspect)?;
+    let clip = camera.project(mesh.positions(), Some(res))?;
+    // Mesh uvs have their origin at the bottom-left; the core's textures at the top-left.
+    let mut uv = mesh_uv.to_vec();
+    persp_core::texture::flip_v(&mut uv);
+    let tex = match mesh.materials().iter().find_map(|m| m.texture.as_ref()) {
+        Some(t) => Texture::from_u8(t.texels.as_flattened(), t.width as usize, t.height as usize, 4, ColorSpace::Srgb)?,
+        None => checker_texture()?,
+    };
+    Ok(Scene { clip, tri: mesh.triangles().to_vec(), uv: uv.into_flattened(), tex })
 }
 
 /// `[u, v]` pairs of an interleaved 2-channel buffer.

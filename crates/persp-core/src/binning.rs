@@ -8,6 +8,8 @@
 //! Bins keep submission (triangle index) order, which together with the depth test's tie rule
 //! makes the output independent of how tiles are spread over threads.
 
+use rayon::prelude::*;
+
 use crate::setup::{CoverageTri, SetupBatch};
 
 /// Tile width in pixels: a row of a tile is 256 bytes of depth, four cache lines.
@@ -72,33 +74,52 @@ impl TileBins<'_> {
     }
 }
 
-/// Bins the pieces of `batches` (in order) into the tiles of `grid`, reusing the lists in `bins`.
-pub fn bin_pieces(grid: TileGrid, batches: &[SetupBatch], bins: &mut Vec<Vec<u32>>) {
-    bins.resize_with(grid.rows * grid.cols, Vec::new);
-    bins.iter_mut().for_each(Vec::clear);
-    let pieces = batches.iter().enumerate().flat_map(|(b, batch)| {
-        batch.coverage.iter().enumerate().map(move |(local, piece)| (((b as u32) << LOCAL_BITS) | local as u32, piece))
+/// Bins the pieces of `batches` (in order) into the tiles of `grid`, reusing the lists in `bins`
+/// and `staged` (one list per batch). Runs in parallel, in two steps that keep triangle order:
+/// each batch lists its `(tile, entry)` pairs, stably sorted by tile; then each row of tiles
+/// takes, batch after batch, the pairs of its tiles (a binary search in each batch's list).
+pub fn bin_pieces(grid: TileGrid, batches: &[SetupBatch], staged: &mut Vec<Vec<(u32, u32)>>, bins: &mut Vec<Vec<u32>>) {
+    staged.resize_with(batches.len(), Vec::new);
+    staged.par_iter_mut().zip(batches).enumerate().for_each(|(b, (pairs, batch))| {
+        pairs.clear();
+        for (local, piece) in batch.coverage.iter().enumerate() {
+            let index = ((b as u32) << LOCAL_BITS) | local as u32;
+            push_tiles(grid, piece, index, pairs);
+        }
+        pairs.sort_by_key(|&(tile, _)| tile); // stable: pieces stay in order within a tile
     });
-    for (index, piece) in pieces {
-        let [r0, r1, c0, c1] = piece.bbox.map(|v| v as usize);
-        let (tr0, tr1, tc0, tc1) = (r0 / TILE_H, r1 / TILE_H, c0 / TILE_W, c1 / TILE_W);
-        let single = tr0 == tr1 && tc0 == tc1;
-        for tr in tr0..=tr1 {
-            for tc in tc0..=tc1 {
-                let entry = if single {
-                    index
-                } else {
-                    let (rows, cols) = grid.tile_rect(tr, tc);
-                    let rows = (rows.0.max(r0 as i64), rows.1.min(r1 as i64));
-                    let cols = (cols.0.max(c0 as i64), cols.1.min(c1 as i64));
-                    if piece.edges.iter().any(|e| e.max_over(rows, cols) < 0) {
-                        continue;
-                    }
-                    let full = piece.edges.iter().all(|e| e.min_over(rows, cols) >= 0);
-                    index | if full { FULL } else { 0 }
-                };
-                bins[tr * grid.cols + tc].push(entry);
+    bins.resize_with(grid.rows * grid.cols, Vec::new);
+    bins.par_chunks_mut(grid.cols).enumerate().for_each(|(tile_row, row_bins)| {
+        row_bins.iter_mut().for_each(Vec::clear);
+        let (first, end) = ((tile_row * grid.cols) as u32, ((tile_row + 1) * grid.cols) as u32);
+        for pairs in staged.iter() {
+            let start = pairs.partition_point(|&(tile, _)| tile < first);
+            for &(tile, entry) in pairs[start..].iter().take_while(|&&(tile, _)| tile < end) {
+                row_bins[(tile - first) as usize].push(entry);
             }
+        }
+    });
+}
+
+/// The `(tile, entry)` pairs of one piece: every tile its bounding box touches that no edge
+/// rejects, flagged [`FULL`] where all three accept the whole tile.
+fn push_tiles(grid: TileGrid, piece: &CoverageTri, index: u32, pairs: &mut Vec<(u32, u32)>) {
+    let [r0, r1, c0, c1] = piece.bbox.map(|v| v as usize);
+    let (tr0, tr1, tc0, tc1) = (r0 / TILE_H, r1 / TILE_H, c0 / TILE_W, c1 / TILE_W);
+    if tr0 == tr1 && tc0 == tc1 {
+        pairs.push(((tr0 * grid.cols + tc0) as u32, index));
+        return;
+    }
+    for tr in tr0..=tr1 {
+        for tc in tc0..=tc1 {
+            let (rows, cols) = grid.tile_rect(tr, tc);
+            let rows = (rows.0.max(r0 as i64), rows.1.min(r1 as i64));
+            let cols = (cols.0.max(c0 as i64), cols.1.min(c1 as i64));
+            if piece.edges.iter().any(|e| e.max_over(rows, cols) < 0) {
+                continue;
+            }
+            let full = piece.edges.iter().all(|e| e.min_over(rows, cols) >= 0);
+            pairs.push(((tr * grid.cols + tc) as u32, index | if full { FULL } else { 0 }));
         }
     }
 }

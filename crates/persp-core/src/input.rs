@@ -2,6 +2,8 @@
 //!
 //! Nothing after this module checks its input again, so each type documents what it guarantees.
 
+use std::borrow::Cow;
+
 use crate::error::{Error, Result};
 use crate::limits::{MAX_PIXELS, MAX_PRIMITIVES, MAX_SIDE, MAX_VERTICES};
 
@@ -95,10 +97,19 @@ impl std::str::FromStr for CullMode {
 /// An index type that vertex indices may arrive in (host languages hand over `int32` or `int64`).
 pub trait VertexIndex: Copy {
     fn to_i64(self) -> i64;
+
+    /// The same indices as `u32`, without a copy, where the bits are the same (for indices
+    /// already checked to be in `0..2^31`).
+    fn as_u32<const K: usize>(_indices: &[[Self; K]]) -> Option<&[[u32; K]]> {
+        None
+    }
 }
 impl VertexIndex for i32 {
     fn to_i64(self) -> i64 {
         self as i64
+    }
+    fn as_u32<const K: usize>(indices: &[[Self; K]]) -> Option<&[[u32; K]]> {
+        Some(bytemuck::cast_slice(indices))
     }
 }
 impl VertexIndex for i64 {
@@ -110,6 +121,9 @@ impl VertexIndex for u32 {
     fn to_i64(self) -> i64 {
         self as i64
     }
+    fn as_u32<const K: usize>(indices: &[[Self; K]]) -> Option<&[[u32; K]]> {
+        Some(indices)
+    }
 }
 
 /// Checks that every index of every primitive is in `0..vertex_count` and converts them to `u32`.
@@ -120,27 +134,48 @@ pub fn validate_indices<I: VertexIndex, const K: usize>(
     indices: &[[I; K]],
     vertex_count: usize,
 ) -> Result<Vec<[u32; K]>> {
+    check_indices(arg, what, indices, vertex_count)?;
+    Ok(indices.iter().map(|prim| prim.map(|i| i.to_i64() as u32)).collect())
+}
+
+/// [`validate_indices`] without a copy where the index type allows it (`i32`, `u32`).
+pub fn validate_indices_cow<'a, I: VertexIndex, const K: usize>(
+    arg: &'static str,
+    what: &'static str,
+    indices: &'a [[I; K]],
+    vertex_count: usize,
+) -> Result<Cow<'a, [[u32; K]]>> {
+    match I::as_u32(indices) {
+        Some(same_bits) => {
+            check_indices(arg, what, indices, vertex_count)?;
+            Ok(Cow::Borrowed(same_bits))
+        }
+        None => validate_indices(arg, what, indices, vertex_count).map(Cow::Owned),
+    }
+}
+
+/// The checks of [`validate_indices`], allocating nothing.
+fn check_indices<I: VertexIndex, const K: usize>(
+    arg: &'static str,
+    what: &'static str,
+    indices: &[[I; K]],
+    vertex_count: usize,
+) -> Result<()> {
     if indices.len() > MAX_PRIMITIVES {
         return Err(Error::Limit {
             arg,
             msg: format!("{} {what}s is more than the limit of {MAX_PRIMITIVES}", indices.len()),
         });
     }
-    indices
-        .iter()
-        .enumerate()
-        .map(|(element, prim)| {
-            let mut out = [0u32; K];
-            for (slot, &index) in out.iter_mut().zip(prim) {
-                let index = index.to_i64();
-                if index < 0 || index as u64 >= vertex_count as u64 {
-                    return Err(Error::IndexOutOfRange { arg, what, element, target: "vertex", index, count: vertex_count });
-                }
-                *slot = index as u32;
-            }
-            Ok(out)
-        })
-        .collect()
+    let count = vertex_count.min(MAX_VERTICES) as u64;
+    let bad = |prim: &[I; K]| prim.iter().any(|&i| i.to_i64() < 0 || i.to_i64() as u64 >= count);
+    match indices.iter().position(bad) {
+        None => Ok(()),
+        Some(element) => {
+            let index = indices[element].iter().map(|i| i.to_i64()).find(|&i| i < 0 || i as u64 >= count).unwrap_or(-1);
+            Err(Error::IndexOutOfRange { arg, what, element, target: "vertex", index, count: vertex_count })
+        }
+    }
 }
 
 /// Checks that every clip-space vertex is finite.
@@ -180,13 +215,14 @@ pub fn validate_positions(arg: &'static str, pos: &[[f32; 4]]) -> Result<()> {
 #[derive(Debug, Clone)]
 pub struct ClipMesh<'a> {
     pos: &'a [[f32; 4]],
-    tri: Vec<[u32; 3]>,
+    /// Borrowed from the caller's `i32`/`u32` array, copied only from other index types.
+    tri: Cow<'a, [[u32; 3]]>,
 }
 
 impl<'a> ClipMesh<'a> {
-    pub fn new<I: VertexIndex>(pos: &'a [[f32; 4]], tri: &[[I; 3]]) -> Result<Self> {
+    pub fn new<I: VertexIndex>(pos: &'a [[f32; 4]], tri: &'a [[I; 3]]) -> Result<Self> {
         validate_positions("pos", pos)?;
-        let tri = validate_indices("tri", "triangle", tri, pos.len())?;
+        let tri = validate_indices_cow("tri", "triangle", tri, pos.len())?;
         Ok(ClipMesh { pos, tri })
     }
 

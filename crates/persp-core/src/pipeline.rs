@@ -97,6 +97,7 @@ fn render(
 struct Workspace {
     batches: Vec<SetupBatch>,
     clipped: Vec<ClippedPiece>,
+    staged: Vec<Vec<(u32, u32)>>,
     bins: Vec<Vec<u32>>,
 }
 
@@ -126,7 +127,7 @@ impl Workspace {
             let viewport = Viewport::new(res);
             self.setup_all(mesh, viewport, res, opts.cull);
             let grid = TileGrid::new(res.width(), res.height());
-            bin_pieces(grid, &self.batches, &mut self.bins);
+            bin_pieces(grid, &self.batches, &mut self.staged, &mut self.bins);
             let bins = TileBins { grid, bins: &self.bins };
             raster_and_resolve(mesh, &viewport, &self.batches, &bins, out, opts.simd, stores);
             self.clipped.clear();

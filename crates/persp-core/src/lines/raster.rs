@@ -63,7 +63,7 @@ pub fn draw(
 ) {
     let grid = TileGrid::new(width, height);
     let mut lists = Vec::new();
-    bin_pieces(grid, batches, &mut lists);
+    bin_pieces(grid, batches, &mut Vec::new(), &mut lists);
     let bins = TileBins { grid, bins: &lists };
     let band = TILE_H * grid.width;
     out.tri_id

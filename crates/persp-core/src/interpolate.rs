@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::fragments::FragmentsRef;
-use crate::input::{VertexIndex, validate_indices};
+use crate::input::{VertexIndex, validate_indices_cow};
 use crate::setup::ClippedPiece;
 use crate::store::{self, Stores};
 use crate::threads;
@@ -123,7 +123,7 @@ fn run<I: VertexIndex>(
     stores: Stores,
 ) -> Result<()> {
     // Indices beyond `attr`'s rows: `attr` is what is short (the same `tri` was rasterized).
-    let tri = validate_indices("attr", "triangle", tri, attr.vertices())?;
+    let tri = validate_indices_cow("attr", "triangle", tri, attr.vertices())?;
     let triangles = frags.triangles.count();
     if tri.len() != triangles {
         return Err(Error::Shape {
@@ -132,7 +132,9 @@ fn run<I: VertexIndex>(
             got: format!("{} triangles", tri.len()),
         });
     }
-    if let Some(p) = frags.tri_id.iter().position(|&t| t < -1 || t as i64 >= triangles as i64) {
+    let pool = threads::pool(threads::thread_count(threads)?)?;
+    let bad = pool.install(|| frags.tri_id.par_iter().position_first(|&t| t < -1 || t as i64 >= triangles as i64));
+    if let Some(p) = bad {
         return Err(Error::IndexOutOfRange {
             arg: "frags.tri_id",
             what: "pixel",
@@ -150,7 +152,6 @@ fn run<I: VertexIndex>(
             got: format!("{} values", out.len()),
         });
     }
-    let pool = threads::pool(threads::thread_count(threads)?)?;
     let rows = Rows { frags, tri: &tri, attr, mode };
     pool.install(|| match stores {
         Stores::Cached => out.par_chunks_mut(width * c).enumerate().for_each(|(row, dst)| rows.fill(row, dst)),

@@ -5,15 +5,6 @@ mod common;
 use common::*;
 use persp_core::*;
 
-fn bytes(f: &Fragments) -> Vec<u8> {
-    let mut out = Vec::new();
-    out.extend(f.tri_id.iter().flat_map(|v| v.to_le_bytes()));
-    out.extend(f.bary.iter().flatten().flat_map(|v| v.to_le_bytes()));
-    out.extend(f.depth.iter().flat_map(|v| v.to_le_bytes()));
-    out.extend(f.w.iter().flat_map(|v| v.to_le_bytes()));
-    out
-}
-
 #[test]
 fn identical_bytes_for_every_thread_count_and_both_builds() {
     let res = Resolution::new(333, 517).unwrap();

@@ -4,7 +4,7 @@
 mod common;
 mod lines_common;
 
-use common::{Rng, project};
+use common::{Rng, bytes, project};
 use lines_common::*;
 use persp_core::lines::*;
 use persp_core::*;
@@ -217,15 +217,6 @@ fn points_over_triangles() {
     let count = |id| frags.tri_id.iter().filter(|&&t| t == id).count();
     assert_eq!((count(1), count(2), count(3)), (4, 0, 4), "nearer and equal (biased) points show, farther ones not");
     assert_eq!(frags.triangles.count(), 4);
-}
-
-fn bytes(f: &Fragments) -> Vec<u8> {
-    let mut out = Vec::new();
-    out.extend(f.tri_id.iter().flat_map(|v| v.to_le_bytes()));
-    out.extend(f.bary.iter().flatten().flat_map(|v| v.to_le_bytes()));
-    out.extend(f.depth.iter().flat_map(|v| v.to_le_bytes()));
-    out.extend(f.w.iter().flat_map(|v| v.to_le_bytes()));
-    out
 }
 
 #[test]

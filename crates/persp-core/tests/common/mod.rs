@@ -186,6 +186,16 @@ pub fn compare(
     rep
 }
 
+/// The G-buffer's planes as bytes, for comparing outputs bit for bit.
+pub fn bytes(f: &Fragments) -> Vec<u8> {
+    let mut out = Vec::new();
+    out.extend(f.tri_id.iter().flat_map(|v| v.to_le_bytes()));
+    out.extend(f.bary.iter().flatten().flat_map(|v| v.to_le_bytes()));
+    out.extend(f.depth.iter().flat_map(|v| v.to_le_bytes()));
+    out.extend(f.w.iter().flat_map(|v| v.to_le_bytes()));
+    out
+}
+
 /// Rasterizes with default options but for `cull` and `threads`.
 pub fn render(pos: &[[f32; 4]], tri: &[[u32; 3]], res: Resolution, cull: CullMode, threads: usize) -> Fragments {
     let mesh = ClipMesh::new(pos, tri).expect("valid test mesh");

@@ -20,7 +20,7 @@ use crate::output::{Rgb8, write_png};
 
 /// Render a scene with affine and perspective-correct texture coordinates and map the difference.
 ///
-/// Example: `persp compare -o compare.png --size 480x300`
+/// Examples: `persp compare -o compare.png --size 480x300`, `persp compare textured.obj -o compare.png`
 #[derive(clap::Args)]
 pub struct Args {
     /// The scene: "plane", the checkerboard ground plane of `persp demo`, or a mesh file with

@@ -13,7 +13,7 @@ use clap::{Parser, Subcommand};
 
 /// persp: an exact, fast software rasterizer with perspective-correct interpolation.
 #[derive(Parser)]
-#[command(name = "persp", version, about, long_about = None)]
+#[command(name = "persp", version, about = "persp: an exact, fast software rasterizer with perspective-correct interpolation.", long_about = None)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -178,13 +178,7 @@ fn raster_and_resolve(
                 raster_tile(rows, cols, bins.bin(tile_row, tile_col), batches, scratch, simd);
                 for row in rows.0..=rows.1 {
                     let local = (row - rows.0) as usize;
-                    let span = local * grid.width + cols.0 as usize..local * grid.width + cols.1 as usize + 1;
-                    let row_out = GBufferRow {
-                        tri_id: &mut tri_id[span.clone()],
-                        bary: &mut bary[span.clone()],
-                        depth: &mut depth[span.clone()],
-                        w: &mut w[span],
-                    };
+                    let row_out = GBufferRow::in_band(tri_id, bary, depth, w, grid.width, local, cols);
                     resolve_row(row, cols, local, scratch, cache, mesh, viewport, row_out, simd, stores);
                 }
             }

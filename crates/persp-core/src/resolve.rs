@@ -29,6 +29,24 @@ pub struct GBufferRow<'a> {
     pub w: &'a mut [f32],
 }
 
+impl<'a> GBufferRow<'a> {
+    /// Columns `cols.0..=cols.1` of row `local_row` of a band of output planes `width` wide (the
+    /// slices a worker owns): what one tile row resolves into.
+    #[allow(clippy::too_many_arguments)]
+    pub fn in_band(
+        tri_id: &'a mut [i32],
+        bary: &'a mut [[f32; 3]],
+        depth: &'a mut [f32],
+        w: &'a mut [f32],
+        width: usize,
+        local_row: usize,
+        cols: (i64, i64),
+    ) -> Self {
+        let span = local_row * width + cols.0 as usize..local_row * width + cols.1 as usize + 1;
+        GBufferRow { tri_id: &mut tri_id[span.clone()], bary: &mut bary[span.clone()], depth: &mut depth[span.clone()], w: &mut w[span] }
+    }
+}
+
 /// Writes tile row `tile_row` (image row `row`, columns `cols.0..=cols.1`) into `out`, whose
 /// slices start at column `cols.0`.
 pub fn resolve_row(

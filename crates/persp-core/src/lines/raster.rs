@@ -90,13 +90,7 @@ pub fn draw(
                 raster_tile_over(rows, cols, bin, batches, scratch, simd);
                 for row in rows.0..=rows.1 {
                     let local = (row - rows.0) as usize;
-                    let span = local * grid.width + cols.0 as usize..local * grid.width + cols.1 as usize + 1;
-                    let row_out = GBufferRow {
-                        tri_id: &mut tri_id[span.clone()],
-                        bary: &mut bary[span.clone()],
-                        depth: &mut depth[span.clone()],
-                        w: &mut w[span],
-                    };
+                    let row_out = GBufferRow::in_band(tri_id, bary, depth, w, grid.width, local, cols);
                     resolve_row(
                         row,
                         cols,

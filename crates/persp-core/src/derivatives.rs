@@ -73,7 +73,7 @@ pub fn affine_gradients(triangles: &TriangleData, planes: &WeightPlanes, t: u32,
             dy: [0, 1, 2].map(|i| w[i] * planes.q[i].b),
         };
     }
-    let piece = piece_at(pieces, [col as f64 + 0.5, row as f64 + 0.5]);
+    let (piece, _) = ClippedPiece::containing(pieces, [col as f64 + 0.5, row as f64 + 0.5]);
     let (lx, ly) = screen_barycentric_slopes(piece);
     let mut g = WeightGradients::default();
     for k in 0..3 {
@@ -100,22 +100,6 @@ pub fn weight_gradients(
         (InterpMode::Perspective, Some(planes)) => perspective_gradients(planes, row, col),
         (InterpMode::Affine, Some(planes)) => affine_gradients(triangles, planes, t, row, col),
     }
-}
-
-/// The piece whose screen triangle contains `center` best (largest smallest barycentric), the
-/// rule `interpolate` uses for affine values, so that values and derivatives agree.
-fn piece_at(pieces: &[ClippedPiece], center: [f64; 2]) -> &ClippedPiece {
-    let min_weight = |piece: &ClippedPiece| {
-        let [a, b, c] = piece.pixel;
-        let area = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
-        let l1 = ((center[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (center[1] - a[1])) / area;
-        let l2 = ((b[0] - a[0]) * (center[1] - a[1]) - (center[0] - a[0]) * (b[1] - a[1])) / area;
-        (1.0 - l1 - l2).min(l1).min(l2)
-    };
-    pieces
-        .iter()
-        .max_by(|x, y| min_weight(x).total_cmp(&min_weight(y)))
-        .expect("a clipped triangle has at least one piece")
 }
 
 /// The constant slopes of a piece's screen barycentrics `l_k` along pixel x and y.

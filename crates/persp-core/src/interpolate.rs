@@ -253,14 +253,7 @@ fn affine_weights(frags: FragmentsRef, t: u32, p: usize, row: usize, col: usize)
         let sum = bw[0] + bw[1] + bw[2];
         return bw.map(|v| v / sum);
     }
-    let center = [col as f64 + 0.5, row as f64 + 0.5];
-    // The piece that contains the center best (largest smallest weight); on a shared fan edge
-    // both pieces give the same value, the interpolant being continuous there.
-    let (piece, l) = pieces
-        .iter()
-        .map(|piece| (piece, screen_barycentrics(piece, center)))
-        .max_by(|a, b| min3(a.1).total_cmp(&min3(b.1)))
-        .expect("a clipped triangle has at least one piece");
+    let (piece, l) = ClippedPiece::containing(pieces, [col as f64 + 0.5, row as f64 + 0.5]);
     let mut lambda = [0.0f64; 3];
     for (k, lk) in l.iter().enumerate() {
         for (out, b) in lambda.iter_mut().zip(piece.bary[k]) {
@@ -270,15 +263,3 @@ fn affine_weights(frags: FragmentsRef, t: u32, p: usize, row: usize, col: usize)
     lambda.map(|v| v as f32)
 }
 
-fn min3(v: [f64; 3]) -> f64 {
-    v[0].min(v[1]).min(v[2])
-}
-
-/// Barycentric coordinates of `p` in the piece's screen-space triangle.
-fn screen_barycentrics(piece: &ClippedPiece, p: [f64; 2]) -> [f64; 3] {
-    let [a, b, c] = piece.pixel;
-    let area = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
-    let l1 = ((p[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (p[1] - a[1])) / area;
-    let l2 = ((b[0] - a[0]) * (p[1] - a[1]) - (p[0] - a[0]) * (b[1] - a[1])) / area;
-    [1.0 - l1 - l2, l1, l2]
-}

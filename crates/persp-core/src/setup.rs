@@ -116,6 +116,30 @@ pub struct ClippedPiece {
     pub bary: [[f64; 3]; 3],
 }
 
+impl ClippedPiece {
+    /// Barycentric coordinates of pixel-space point `p` in the piece's screen triangle.
+    pub fn screen_barycentrics(&self, p: [f64; 2]) -> [f64; 3] {
+        let [a, b, c] = self.pixel;
+        let area = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+        let l1 = ((p[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (p[1] - a[1])) / area;
+        let l2 = ((b[0] - a[0]) * (p[1] - a[1]) - (p[0] - a[0]) * (b[1] - a[1])) / area;
+        [1.0 - l1 - l2, l1, l2]
+    }
+
+    /// The piece of a clipped triangle that contains `center` best (largest smallest screen
+    /// barycentric), with those barycentrics: the one rule affine values and their derivatives
+    /// both use. On a fan edge shared by two pieces either gives the same value, the affine
+    /// interpolant being continuous there.
+    pub fn containing(pieces: &[ClippedPiece], center: [f64; 2]) -> (&ClippedPiece, [f64; 3]) {
+        let min3 = |v: [f64; 3]| v[0].min(v[1]).min(v[2]);
+        pieces
+            .iter()
+            .map(|piece| (piece, piece.screen_barycentrics(center)))
+            .max_by(|a, b| min3(a.1).total_cmp(&min3(b.1)))
+            .expect("a clipped triangle has at least one piece")
+    }
+}
+
 /// What setup produced for a run of parent triangles, in their order.
 #[derive(Debug, Default)]
 pub struct SetupBatch {

@@ -1,6 +1,8 @@
 //! The per-pixel output of rasterization: a plain buffer that independent operations consume
 //! (`interpolate`, and texturing and shading after it), as nvdiffrast splits its ops.
 
+use rayon::prelude::*;
+
 use crate::error::{Error, Result};
 use crate::input::{ClipMesh, Resolution};
 use crate::viewport::Viewport;
@@ -99,7 +101,29 @@ pub struct GBufferMut<'a> {
     pub w: &'a mut [f32],
 }
 
-impl GBufferMut<'_> {
+impl<'a> GBufferMut<'a> {
+    /// Runs `body(band, state, planes)` over the planes cut into bands of `rows` image rows of
+    /// `width` pixels (the last band may be shorter), in parallel: each band is the disjoint
+    /// slices of the planes one worker owns, so no locking is needed. `init` makes each
+    /// worker's reusable state.
+    pub fn for_each_band<S>(
+        self,
+        width: usize,
+        rows: usize,
+        init: impl Fn() -> S + Sync + Send,
+        body: impl Fn(usize, &mut S, GBufferMut<'_>) + Sync + Send,
+    ) {
+        let band = rows * width;
+        self.tri_id
+            .par_chunks_mut(band)
+            .zip(self.bary.par_chunks_mut(band))
+            .zip(self.depth.par_chunks_mut(band))
+            .zip(self.w.par_chunks_mut(band))
+            .enumerate()
+            .for_each_init(init, |state, (i, (((tri_id, bary), depth), w))| {
+                body(i, state, GBufferMut { tri_id, bary, depth, w });
+            });
+    }
 
     /// Checks that every plane holds exactly `res.pixels()` elements.
     pub fn check(&self, res: Resolution) -> Result<()> {

@@ -12,6 +12,8 @@
 //! polygon, whose new corners carry the true attribute values at the cut (see
 //! [`TriangleData`](crate::TriangleData)). Empty pixels get 0.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
@@ -132,18 +134,6 @@ fn run<I: VertexIndex>(
             got: format!("{} triangles", tri.len()),
         });
     }
-    let pool = threads::pool(threads::thread_count(threads)?)?;
-    let bad = pool.install(|| frags.tri_id.par_iter().position_first(|&t| t < -1 || t as i64 >= triangles as i64));
-    if let Some(p) = bad {
-        return Err(Error::IndexOutOfRange {
-            arg: "frags.tri_id",
-            what: "pixel",
-            element: p,
-            target: "triangle",
-            index: frags.tri_id[p] as i64,
-            count: triangles,
-        });
-    }
     let (width, c) = (frags.res.width(), attr.channels);
     if out.len() != frags.res.pixels() * c {
         return Err(Error::Shape {
@@ -152,21 +142,39 @@ fn run<I: VertexIndex>(
             got: format!("{} values", out.len()),
         });
     }
+    let pool = threads::pool(threads::thread_count(threads)?)?;
     let rows = Rows { frags, tri: &tri, attr, mode };
+    // The first pixel (in image order) whose tri_id names no triangle, found while filling.
+    let first_bad = AtomicUsize::new(usize::MAX);
+    let report = |row: usize, bad: Option<usize>| {
+        if let Some(col) = bad {
+            first_bad.fetch_min(row * width + col, Ordering::Relaxed);
+        }
+    };
     pool.install(|| match stores {
-        Stores::Cached => out.par_chunks_mut(width * c).enumerate().for_each(|(row, dst)| rows.fill(row, dst)),
+        Stores::Cached => out.par_chunks_mut(width * c).enumerate().for_each(|(row, dst)| report(row, rows.fill(row, dst))),
         Stores::Streaming => {
             out.par_chunks_mut(width * c).enumerate().for_each_init(
                 || vec![0.0f32; width * c],
                 |stage, (row, dst)| {
-                    rows.fill(row, stage);
+                    report(row, rows.fill(row, stage));
                     stores.copy(dst, stage);
                 },
             );
             store::fence();
         }
     });
-    Ok(())
+    match first_bad.into_inner() {
+        usize::MAX => Ok(()),
+        p => Err(Error::IndexOutOfRange {
+            arg: "frags.tri_id",
+            what: "pixel",
+            element: p,
+            target: "triangle",
+            index: frags.tri_id[p] as i64,
+            count: triangles,
+        }),
+    }
 }
 
 /// What every output row is computed from.
@@ -178,57 +186,81 @@ struct Rows<'a> {
 }
 
 impl Rows<'_> {
-    /// Writes image row `row` (`width * channels` values) into `dst`.
-    fn fill(&self, row: usize, dst: &mut [f32]) {
+    /// Writes image row `row` (`width * channels` values) into `dst`; returns the first column
+    /// whose tri_id names no triangle (those pixels get 0).
+    fn fill(&self, row: usize, dst: &mut [f32]) -> Option<usize> {
         #[cfg(target_arch = "x86_64")]
         if crate::simd::avx2_available() {
             // SAFETY: the CPU supports AVX2 (checked at run time just above).
             return unsafe { self.fill_avx2(row, dst) };
         }
-        self.fill_generic(row, dst);
+        self.fill_channels(row, dst)
     }
 
     /// The same code compiled for AVX2 (no FMA, so the same bytes).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn fill_avx2(&self, row: usize, dst: &mut [f32]) {
-        self.fill_generic(row, dst);
+    fn fill_avx2(&self, row: usize, dst: &mut [f32]) -> Option<usize> {
+        self.fill_channels(row, dst)
     }
 
+    /// [`fill_row`](Self::fill_row) with the channel count a constant where it is 1 to 4, so that
+    /// the per-pixel loop has no inner loop (the same arithmetic either way).
     #[inline(always)]
-    fn fill_generic(&self, row: usize, out_row: &mut [f32]) {
+    fn fill_channels(&self, row: usize, dst: &mut [f32]) -> Option<usize> {
+        match self.attr.channels {
+            1 => self.fill_row::<1>(row, dst),
+            2 => self.fill_row::<2>(row, dst),
+            3 => self.fill_row::<3>(row, dst),
+            4 => self.fill_row::<4>(row, dst),
+            _ => self.fill_row::<0>(row, dst),
+        }
+    }
+
+    /// Fills one row; `C` is the channel count, or 0 for "`attr.channels`, not known until run time".
+    #[inline(always)]
+    fn fill_row<const C: usize>(&self, row: usize, out_row: &mut [f32]) -> Option<usize> {
         let Rows { frags, tri, attr, mode } = *self;
-        let (width, c) = (frags.res.width(), attr.channels);
+        let width = frags.res.width();
+        let c = if C == 0 { attr.channels } else { C };
         let ids = &frags.tri_id[row * width..][..width];
         let bary = &frags.bary[row * width..][..width];
+        let mut first_bad = None;
         // Runs of pixels of one triangle share its three attribute rows.
         let mut start = 0;
         while start < width {
             let t = ids[start];
             let end = start + ids[start..].iter().position(|&v| v != t).unwrap_or(width - start);
-            let values = out_row[start * c..end * c].chunks_exact_mut(c);
-            if t < 0 {
-                out_row[start * c..end * c].fill(0.0);
-                start = end;
+            let values = &mut out_row[start * c..end * c];
+            let run = start..end;
+            start = end;
+            if t < 0 || t as usize >= tri.len() {
+                values.fill(0.0);
+                if t != -1 {
+                    first_bad = first_bad.or(Some(run.start));
+                }
                 continue;
             }
             let [i0, i1, i2] = tri[t as usize];
-            let (a0, a1, a2) = (attr.row(i0), attr.row(i1), attr.row(i2));
-            for (col, value) in (start..end).zip(values) {
-                let w = match mode {
-                    InterpMode::Flat => {
-                        value.copy_from_slice(a0);
-                        continue;
-                    }
-                    InterpMode::Perspective => bary[col],
-                    InterpMode::Affine => affine_weights(frags, t as u32, row * width + col, row, col),
-                };
-                for (((o, x0), x1), x2) in value.iter_mut().zip(a0).zip(a1).zip(a2) {
-                    *o = w[0] * x0 + w[1] * x1 + w[2] * x2;
-                }
+            let (a0, a1, a2) = (&attr.row(i0)[..c], &attr.row(i1)[..c], &attr.row(i2)[..c]);
+            let pixels = run.clone().zip(values.chunks_exact_mut(c));
+            match mode {
+                InterpMode::Flat => values.chunks_exact_mut(c).for_each(|v| v.copy_from_slice(a0)),
+                InterpMode::Perspective => pixels.for_each(|(col, v)| blend(bary[col], a0, a1, a2, v)),
+                InterpMode::Affine => pixels.for_each(|(col, v)| {
+                    blend(affine_weights(frags, t as u32, row * width + col, row, col), a0, a1, a2, v)
+                }),
             }
-            start = end;
         }
+        first_bad
+    }
+}
+
+/// `out = w0 a0 + w1 a1 + w2 a2`, channel by channel.
+#[inline(always)]
+fn blend(w: [f32; 3], a0: &[f32], a1: &[f32], a2: &[f32], out: &mut [f32]) {
+    for (((o, x0), x1), x2) in out.iter_mut().zip(a0).zip(a1).zip(a2) {
+        *o = w[0] * x0 + w[1] * x1 + w[2] * x2;
     }
 }
 

@@ -10,7 +10,7 @@ use crate::error::Result;
 use crate::fragments::{TriangleData, Fragments, GBufferMut};
 use crate::input::{ClipMesh, CullMode, Resolution};
 use crate::raster::{TileScratch, raster_tile};
-use crate::resolve::{GBufferRow, PlaneCache, resolve_row};
+use crate::resolve::{GBufferRow, PlaneCache, RowStaging, resolve_row};
 use crate::setup::{ClippedPiece, SetupBatch, SetupContext};
 use crate::store::{self, Stores};
 use crate::threads;
@@ -153,8 +153,9 @@ impl Workspace {
     }
 }
 
-/// Tiles in parallel: each worker takes a band of `TILE_H` image rows, walks its tiles left to
-/// right, and writes the band's rows of the output (disjoint slices: no locking, no unsafe).
+/// Tiles in parallel: each worker takes a band of `TILE_H` image rows (disjoint slices of the
+/// output: no locking, no unsafe), rasters its tiles left to right, then resolves the band row by
+/// row across the whole image width.
 fn raster_and_resolve(
     mesh: &ClipMesh,
     viewport: &Viewport,
@@ -165,23 +166,20 @@ fn raster_and_resolve(
     stores: Stores,
 ) {
     let grid = bins.grid;
-    let band = TILE_H * grid.width;
-    out.tri_id
-        .par_chunks_mut(band)
-        .zip(out.bary.par_chunks_mut(band))
-        .zip(out.depth.par_chunks_mut(band))
-        .zip(out.w.par_chunks_mut(band))
-        .enumerate()
-        .for_each_init(<(TileScratch, PlaneCache)>::default, |(scratch, cache), (tile_row, (((tri_id, bary), depth), w))| {
-            for tile_col in 0..grid.cols {
-                let (rows, cols) = grid.tile_rect(tile_row, tile_col);
-                raster_tile(rows, cols, bins.bin(tile_row, tile_col), batches, scratch, simd);
-                for row in rows.0..=rows.1 {
-                    let local = (row - rows.0) as usize;
-                    let row_out = GBufferRow::in_band(tri_id, bary, depth, w, grid.width, local, cols);
-                    resolve_row(row, cols, local, scratch, cache, mesh, viewport, row_out, simd, stores);
-                }
-            }
-            store::fence();
-        });
+    let init = <(Vec<TileScratch>, PlaneCache, RowStaging)>::default;
+    out.for_each_band(grid.width, TILE_H, init, |tile_row, (tiles, cache, stage), mut band| {
+        tiles.resize_with(grid.cols, TileScratch::default);
+        let mut rows = (0, 0);
+        for (tile_col, tile) in tiles.iter_mut().enumerate() {
+            let cols;
+            (rows, cols) = grid.tile_rect(tile_row, tile_col);
+            raster_tile(rows, cols, bins.bin(tile_row, tile_col), batches, tile, simd);
+        }
+        for row in rows.0..=rows.1 {
+            let local = (row - rows.0) as usize;
+            let row_out = GBufferRow::in_band(&mut band, grid.width, local, (0, grid.width as i64 - 1));
+            resolve_row(row, local, tiles, cache, mesh, viewport, stage, row_out, simd, stores);
+        }
+        store::fence();
+    });
 }

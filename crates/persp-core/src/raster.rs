@@ -15,10 +15,15 @@
 //! The tile keeps, per pixel, the winning depth and the winner's triangle index;
 //! `resolve` turns those into the G-buffer afterwards, once per pixel (a visibility buffer), so
 //! overdraw costs only the depth test.
+//!
+//! A tile whose bin holds a single piece that covers all of it (a large triangle's interior: a
+//! full-screen quad, a ground plane) needs neither: every pixel is that piece's, at the depth its
+//! plane gives. The tile then records just the piece ([`SolePiece`]), and resolve evaluates the
+//! depth plane itself, with the same expression, so the bytes are the same as the general path's.
 
 use crate::binning::{TILE_H, TILE_W, lookup};
 use crate::fixed::ONE_PIXEL;
-use crate::setup::{CoverageTri, SetupBatch};
+use crate::setup::{CoverageTri, Plane, SetupBatch};
 
 /// `id` of a pixel no piece covers.
 pub const EMPTY: u32 = u32::MAX;
@@ -27,11 +32,27 @@ pub const EMPTY: u32 = u32::MAX;
 pub struct TileScratch {
     pub depth: Box<[f32; TILE_W * TILE_H]>,
     pub id: Box<[u32; TILE_W * TILE_H]>,
+    /// Set by [`raster_tile`] when one piece covers the whole tile; `depth` and `id` are then
+    /// not written.
+    pub sole: Option<SolePiece>,
+}
+
+/// The one piece of a tile that it covers wholly, alone in the tile's bin.
+#[derive(Debug, Clone, Copy)]
+pub struct SolePiece {
+    /// The triangle the piece belongs to.
+    pub id: u32,
+    /// The piece's `z/w` plane; the depth test would have stored `depth.at(col, row_part) as f32`.
+    pub depth: Plane,
 }
 
 impl Default for TileScratch {
     fn default() -> Self {
-        TileScratch { depth: Box::new([f32::INFINITY; TILE_W * TILE_H]), id: Box::new([EMPTY; TILE_W * TILE_H]) }
+        TileScratch {
+            depth: Box::new([f32::INFINITY; TILE_W * TILE_H]),
+            id: Box::new([EMPTY; TILE_W * TILE_H]),
+            sole: None,
+        }
     }
 }
 
@@ -43,7 +64,8 @@ impl TileScratch {
     }
 }
 
-/// Rasterizes the pieces of `bin` into the tile spanning inclusive `rows` and `cols`.
+/// Rasterizes the pieces of `bin` into the tile spanning inclusive `rows` and `cols`, or records
+/// the [`SolePiece`] that covers it.
 pub fn raster_tile(
     rows: (i64, i64),
     cols: (i64, i64),
@@ -52,8 +74,22 @@ pub fn raster_tile(
     scratch: &mut TileScratch,
     simd: bool,
 ) {
-    scratch.clear();
-    raster_tile_over(rows, cols, bin, batches, scratch, simd);
+    scratch.sole = sole_piece(rows, cols, bin, batches);
+    if scratch.sole.is_none() {
+        scratch.clear();
+        raster_tile_over(rows, cols, bin, batches, scratch, simd);
+    }
+}
+
+/// The piece of a one-entry bin that covers every pixel center of the tile, if it does: flagged
+/// [`FULL`](crate::binning::FULL) (every center within its bounding box) and with a bounding box
+/// holding the whole tile.
+fn sole_piece(rows: (i64, i64), cols: (i64, i64), bin: &[u32], batches: &[SetupBatch]) -> Option<SolePiece> {
+    let &[entry] = bin else { return None };
+    let (piece, full) = lookup(batches, entry);
+    let [r0, r1, c0, c1] = piece.bbox.map(i64::from);
+    let holds_tile = r0 <= rows.0 && rows.1 <= r1 && c0 <= cols.0 && cols.1 <= c1;
+    (full && holds_tile).then_some(SolePiece { id: piece.parent, depth: piece.depth })
 }
 
 /// [`raster_tile`] over what `scratch` already holds: pieces must beat the depths there, so a

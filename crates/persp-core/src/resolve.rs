@@ -1,4 +1,5 @@
-//! Stage 7, **resolve**: a tile's visibility (winner and depth per pixel) into the G-buffer.
+//! Stage 7, **resolve**: a band of tiles' visibility (winner and depth per pixel) into the
+//! G-buffer, one image row at a time.
 //!
 //! Once per run of pixels with the same winner, its weight planes are recomputed from its corners
 //! ([`WeightPlanes::new`], the function setup uses). Once per covered pixel they give
@@ -11,10 +12,12 @@
 //! where no point of the triangle projects (legitimate weights at snapped edges are off by
 //! about 1/256 pixel over the triangle's width, far inside that range).
 //!
-//! A row is resolved into a small staging buffer (in L1) and then streamed out to the image with
-//! non-temporal stores (`store`), which write the G-buffer without first reading it.
+//! A row is resolved into a staging buffer (in L2) and then copied to the image in one stream per
+//! plane, with non-temporal stores (`store`) into reused buffers, which write the G-buffer
+//! without first reading it.
 
 use crate::binning::TILE_W;
+use crate::fragments::GBufferMut;
 use crate::raster::{EMPTY, TileScratch};
 use crate::input::ClipMesh;
 use crate::setup::{Plane, WeightPlanes};
@@ -30,33 +33,33 @@ pub struct GBufferRow<'a> {
 }
 
 impl<'a> GBufferRow<'a> {
-    /// Columns `cols.0..=cols.1` of row `local_row` of a band of output planes `width` wide (the
-    /// slices a worker owns): what one tile row resolves into.
-    #[allow(clippy::too_many_arguments)]
-    pub fn in_band(
-        tri_id: &'a mut [i32],
-        bary: &'a mut [[f32; 3]],
-        depth: &'a mut [f32],
-        w: &'a mut [f32],
-        width: usize,
-        local_row: usize,
-        cols: (i64, i64),
-    ) -> Self {
+    /// Columns `cols.0..=cols.1` of row `local_row` of `band`, a band of output planes `width`
+    /// wide (the slices a worker owns).
+    pub fn in_band(band: &'a mut GBufferMut<'_>, width: usize, local_row: usize, cols: (i64, i64)) -> Self {
         let span = local_row * width + cols.0 as usize..local_row * width + cols.1 as usize + 1;
-        GBufferRow { tri_id: &mut tri_id[span.clone()], bary: &mut bary[span.clone()], depth: &mut depth[span.clone()], w: &mut w[span] }
+        GBufferRow {
+            tri_id: &mut band.tri_id[span.clone()],
+            bary: &mut band.bary[span.clone()],
+            depth: &mut band.depth[span.clone()],
+            w: &mut band.w[span],
+        }
     }
 }
 
-/// Writes tile row `tile_row` (image row `row`, columns `cols.0..=cols.1`) into `out`, whose
-/// slices start at column `cols.0`.
+/// Writes image row `row` of the G-buffer into `out` (the whole row). `tiles` are the band's
+/// tiles, left to right, rastered by `raster::raster_tile`; `local` is the row within them.
+/// The row is resolved into `stage` and then copied out in one sequential stream per plane:
+/// memory takes long runs of stores much faster than the 256-byte pieces a tile row would
+/// write to each plane (measured: 2.7x for a 4K G-buffer).
+#[allow(clippy::too_many_arguments)]
 pub fn resolve_row(
     row: i64,
-    cols: (i64, i64),
-    tile_row: usize,
-    scratch: &TileScratch,
+    local: usize,
+    tiles: &[TileScratch],
     cache: &mut PlaneCache,
     mesh: &ClipMesh,
     viewport: &Viewport,
+    stage: &mut RowStaging,
     out: GBufferRow<'_>,
     simd: bool,
     stores: Stores,
@@ -64,90 +67,124 @@ pub fn resolve_row(
     #[cfg(target_arch = "x86_64")]
     if simd && crate::simd::avx2_available() {
         // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        unsafe { resolve_row_avx2(row, cols, tile_row, scratch, cache, mesh, viewport, out, stores) };
+        unsafe { resolve_row_avx2(row, local, tiles, cache, mesh, viewport, stage, out, stores) };
         return;
     }
-    resolve_row_generic(row, cols, tile_row, scratch, cache, mesh, viewport, out, stores);
+    resolve_row_generic(row, local, tiles, cache, mesh, viewport, stage, out, stores);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
 fn resolve_row_avx2(
     row: i64,
-    cols: (i64, i64),
-    tile_row: usize,
-    scratch: &TileScratch,
+    local: usize,
+    tiles: &[TileScratch],
     cache: &mut PlaneCache,
     mesh: &ClipMesh,
     viewport: &Viewport,
+    stage: &mut RowStaging,
     out: GBufferRow<'_>,
     stores: Stores,
 ) {
-    resolve_row_generic(row, cols, tile_row, scratch, cache, mesh, viewport, out, stores);
+    resolve_row_generic(row, local, tiles, cache, mesh, viewport, stage, out, stores);
 }
 
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn resolve_row_generic(
     row: i64,
-    cols: (i64, i64),
-    tile_row: usize,
-    scratch: &TileScratch,
+    local: usize,
+    tiles: &[TileScratch],
     cache: &mut PlaneCache,
     mesh: &ClipMesh,
     viewport: &Viewport,
-    out: GBufferRow<'_>,
+    stage: &mut RowStaging,
+    image: GBufferRow<'_>,
     stores: Stores,
 ) {
-    let n = (cols.1 - cols.0 + 1) as usize;
-    let ids = &scratch.id[tile_row * TILE_W..][..n];
-    let depths = &scratch.depth[tile_row * TILE_W..][..n];
-    let mut stage = Staging { tri_id: [0; TILE_W], bary: [[0.0; 3]; TILE_W], depth: [0.0; TILE_W], w: [0.0; TILE_W] };
-    let image = out;
-    let mut out = GBufferRow {
-        tri_id: &mut stage.tri_id[..n],
-        bary: &mut stage.bary[..n],
-        depth: &mut stage.depth[..n],
-        w: &mut stage.w[..n],
-    };
-    let mut start = 0;
-    while start < n {
-        let id = ids[start];
-        let end = start + ids[start..].iter().position(|&v| v != id).unwrap_or(n - start);
-        let run = start..end;
-        if id == EMPTY {
-            out.tri_id[run.clone()].fill(-1);
-            out.bary[run.clone()].fill([0.0; 3]);
-            out.depth[run.clone()].fill(f32::INFINITY);
-            out.w[run].fill(f32::INFINITY);
-        } else {
-            let planes = cache.get(id, mesh, viewport);
-            let r = row as f64;
-            let row_parts = planes.map(|p| p.row_part(r));
-            let first_col = (cols.0 + start as i64) as f64;
-            out.tri_id[run.clone()].fill(id as i32);
-            out.depth[run.clone()].copy_from_slice(&depths[run.clone()]);
-            resolve_run(&planes, row_parts, first_col, &mut out.bary[run.clone()], &mut out.w[run.clone()]);
-            // Centers beyond the horizon (module doc) are rare: find them in a second pass over
-            // the staged run, so that the pass above stays branch-free and vectorized.
-            let bad = out.w[run.clone()].iter().zip(&out.bary[run.clone()]).any(|(w, b)| beyond_horizon(*w, b));
-            if bad {
-                blank_beyond_horizon(&mut out, run.clone());
+    let width = image.w.len();
+    stage.resize(width);
+    for (tile_col, tile) in tiles.iter().enumerate() {
+        let first = tile_col * TILE_W;
+        let n = TILE_W.min(width - first);
+        let mut out = stage.span(first..first + n);
+        let first_col = first as i64;
+        match tile.sole {
+            Some(sole) => {
+                let row_part = sole.depth.row_part(row as f64);
+                for (i, z) in out.depth.iter_mut().enumerate() {
+                    *z = sole.depth.at((first_col + i as i64) as f64, row_part) as f32;
+                }
+                resolve_triangle(sole.id, row, first_col, cache, mesh, viewport, &mut out, 0..n);
+            }
+            None => {
+                let ids = &tile.id[local * TILE_W..][..n];
+                out.depth.copy_from_slice(&tile.depth[local * TILE_W..][..n]);
+                let mut start = 0;
+                while start < n {
+                    let id = ids[start];
+                    let end = start + ids[start..].iter().position(|&v| v != id).unwrap_or(n - start);
+                    if id == EMPTY {
+                        clear(&mut out, start..end);
+                    } else {
+                        resolve_triangle(id, row, first_col, cache, mesh, viewport, &mut out, start..end);
+                    }
+                    start = end;
+                }
             }
         }
-        start = end;
     }
-    stores.copy(image.tri_id, &stage.tri_id[..n]);
-    stores.copy(image.bary, &stage.bary[..n]);
-    stores.copy(image.depth, &stage.depth[..n]);
-    stores.copy(image.w, &stage.w[..n]);
+    stores.copy(image.tri_id, &stage.tri_id);
+    stores.copy(image.bary, &stage.bary);
+    stores.copy(image.depth, &stage.depth);
+    stores.copy(image.w, &stage.w);
 }
 
-/// The weights and `w` of a run of pixels of one triangle: the vectorized heart of resolve.
-/// Computed into separate arrays first (they vectorize 4 doubles wide), then interleaved.
+/// Empties `run` of `out`.
+fn clear(out: &mut GBufferRow<'_>, run: std::ops::Range<usize>) {
+    out.tri_id[run.clone()].fill(-1);
+    out.bary[run.clone()].fill([0.0; 3]);
+    out.depth[run.clone()].fill(f32::INFINITY);
+    out.w[run].fill(f32::INFINITY);
+}
+
+/// Resolves `run` of `out` (whose depths are already there), pixels of triangle `id` in image
+/// row `row`; `out` starts at image column `first_col`.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn resolve_run(planes: &[Plane; 3], row_parts: [f64; 3], first_col: f64, bary: &mut [[f32; 3]], w: &mut [f32]) {
+fn resolve_triangle(
+    id: u32,
+    row: i64,
+    first_col: i64,
+    cache: &mut PlaneCache,
+    mesh: &ClipMesh,
+    viewport: &Viewport,
+    out: &mut GBufferRow<'_>,
+    run: std::ops::Range<usize>,
+) {
+    let planes = cache.get(id, mesh, viewport);
+    let r = row as f64;
+    let row_parts = planes.map(|p| p.row_part(r));
+    out.tri_id[run.clone()].fill(id as i32);
+    let run_col = (first_col + run.start as i64) as f64;
+    let bad = resolve_run(&planes, row_parts, run_col, &out.depth[run.clone()], &mut out.bary[run.clone()], &mut out.w[run.clone()]);
+    // Unresolvable centers (module doc) are rare: blank them in a second pass over the staged
+    // run, so that the pass above stays branch-free and vectorized.
+    if bad {
+        blank_unresolvable(out, run);
+    }
+}
+
+/// The weights and `w` of a run of pixels of one triangle, whose `depth`s are given: the
+/// vectorized heart of resolve. Computed into separate arrays first (they vectorize 4 doubles
+/// wide), then interleaved. Returns whether some pixel is [`unresolvable`], found in the same
+/// branch-free pass.
+#[inline(always)]
+fn resolve_run(planes: &[Plane; 3], row_parts: [f64; 3], first_col: f64, depth: &[f32], bary: &mut [[f32; 3]], w: &mut [f32]) -> bool {
     let n = w.len();
     let mut b = [[0.0f32; TILE_W]; 3];
+    let mut bad = false;
     for i in 0..n {
         let c = first_col + i as f64;
         let q = [0, 1, 2].map(|k| planes[k].at(c, row_parts[k]));
@@ -156,28 +193,31 @@ fn resolve_run(planes: &[Plane; 3], row_parts: [f64; 3], first_col: f64, bary: &
             b[k][i] = (q[k] * inv) as f32;
         }
         w[i] = inv as f32;
+        bad |= unresolvable(depth[i], w[i], [b[0][i], b[1][i], b[2][i]]);
     }
     for (i, out) in bary.iter_mut().enumerate() {
         *out = [b[0][i], b[1][i], b[2][i]];
     }
+    bad
 }
 
-/// Whether resolved weights say the center is beyond the triangle's horizon: `1/w <= 0` there
-/// (w negative, infinite or NaN), or weights outside `[-1, 2]`.
-#[inline]
-fn beyond_horizon(w: f32, bary: &[f32; 3]) -> bool {
-    !(w > 0.0 && w < f32::INFINITY) || bary.iter().any(|b| !(-1.0..=2.0).contains(b))
+/// Whether a covered center cannot be resolved: beyond the triangle's horizon (`1/w <= 0` there:
+/// w negative, infinite or NaN, or weights outside `[-1, 2]`), or at a depth that is not below
+/// `+inf` (which the depth test never lets in; only a sole piece's depths reach here unchecked).
+/// Branch-free (`&`, not `&&`), so that loops calling it vectorize.
+#[inline(always)]
+fn unresolvable(depth: f32, w: f32, bary: [f32; 3]) -> bool {
+    let weight_ok = |b: f32| (b >= -1.0) & (b <= 2.0);
+    let ok = (depth < f32::INFINITY) & (w > 0.0) & (w < f32::INFINITY);
+    !(ok & weight_ok(bary[0]) & weight_ok(bary[1]) & weight_ok(bary[2]))
 }
 
-/// Empties the pixels of `run` whose weights say the center is beyond the triangle's horizon.
+/// Empties the pixels of `run` that cannot be resolved.
 #[cold]
-fn blank_beyond_horizon(out: &mut GBufferRow<'_>, run: std::ops::Range<usize>) {
+fn blank_unresolvable(out: &mut GBufferRow<'_>, run: std::ops::Range<usize>) {
     for p in run {
-        if beyond_horizon(out.w[p], &out.bary[p]) {
-            out.tri_id[p] = -1;
-            out.bary[p] = [0.0; 3];
-            out.depth[p] = f32::INFINITY;
-            out.w[p] = f32::INFINITY;
+        if unresolvable(out.depth[p], out.w[p], out.bary[p]) {
+            clear(out, p..p + 1);
         }
     }
 }
@@ -212,10 +252,29 @@ impl PlaneCache {
     }
 }
 
-/// One tile row of output, resolved before it is streamed to the image.
-struct Staging {
-    tri_id: [i32; TILE_W],
-    bary: [[f32; 3]; TILE_W],
-    depth: [f32; TILE_W],
-    w: [f32; TILE_W],
+/// One image row of output, resolved before it is copied to the image; kept by each worker.
+#[derive(Default)]
+pub struct RowStaging {
+    tri_id: Vec<i32>,
+    bary: Vec<[f32; 3]>,
+    depth: Vec<f32>,
+    w: Vec<f32>,
+}
+
+impl RowStaging {
+    fn resize(&mut self, width: usize) {
+        self.tri_id.resize(width, 0);
+        self.bary.resize(width, [0.0; 3]);
+        self.depth.resize(width, 0.0);
+        self.w.resize(width, 0.0);
+    }
+
+    fn span(&mut self, cols: std::ops::Range<usize>) -> GBufferRow<'_> {
+        GBufferRow {
+            tri_id: &mut self.tri_id[cols.clone()],
+            bary: &mut self.bary[cols.clone()],
+            depth: &mut self.depth[cols.clone()],
+            w: &mut self.w[cols],
+        }
+    }
 }

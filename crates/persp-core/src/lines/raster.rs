@@ -12,8 +12,6 @@
 //!   (eq. 16), in f64, rounded once to f32; where the pixel center projects beyond an end of the
 //!   piece (`s` outside `[0, 1]`, `lines::setup`), that end's weights, depth and `w`.
 
-use rayon::prelude::*;
-
 use crate::binning::{TILE_H, TILE_W, TileBins, TileGrid, bin_pieces};
 use crate::fragments::GBufferMut;
 use crate::raster::{EMPTY, TileScratch, raster_tile_over};
@@ -65,44 +63,29 @@ pub fn draw(
     let mut lists = Vec::new();
     bin_pieces(grid, batches, &mut Vec::new(), &mut lists);
     let bins = TileBins { grid, bins: &lists };
-    let band = TILE_H * grid.width;
-    out.tri_id
-        .par_chunks_mut(band)
-        .zip(out.bary.par_chunks_mut(band))
-        .zip(out.depth.par_chunks_mut(band))
-        .zip(out.w.par_chunks_mut(band))
-        .enumerate()
-        .for_each_init(TileScratch::default, |scratch, (tile_row, (((tri_id, bary), depth), w))| {
-            for tile_col in 0..grid.cols {
-                let bin = bins.bin(tile_row, tile_col);
-                let (rows, cols) = grid.tile_rect(tile_row, tile_col);
-                let clear = match target {
-                    Target::Clear => {
-                        scratch.clear();
-                        true
-                    }
-                    Target::Over(_) if bin.is_empty() => continue,
-                    Target::Over(over) => {
-                        seed(rows, cols, grid.width, tri_id, depth, over, scratch);
-                        false
-                    }
-                };
-                raster_tile_over(rows, cols, bin, batches, scratch, simd);
-                for row in rows.0..=rows.1 {
-                    let local = (row - rows.0) as usize;
-                    let row_out = GBufferRow::in_band(tri_id, bary, depth, w, grid.width, local, cols);
-                    resolve_row(
-                        row,
-                        cols,
-                        &scratch.id[local * TILE_W..],
-                        &scratch.depth[local * TILE_W..],
-                        planes,
-                        row_out,
-                        clear,
-                    );
+    out.for_each_band(grid.width, TILE_H, TileScratch::default, |tile_row, scratch, mut band| {
+        for tile_col in 0..grid.cols {
+            let bin = bins.bin(tile_row, tile_col);
+            let (rows, cols) = grid.tile_rect(tile_row, tile_col);
+            let clear = match target {
+                Target::Clear => {
+                    scratch.clear();
+                    true
                 }
+                Target::Over(_) if bin.is_empty() => continue,
+                Target::Over(over) => {
+                    seed(rows, cols, grid.width, band.tri_id, band.depth, over, scratch);
+                    false
+                }
+            };
+            raster_tile_over(rows, cols, bin, batches, scratch, simd);
+            for row in rows.0..=rows.1 {
+                let local = (row - rows.0) as usize;
+                let row_out = GBufferRow::in_band(&mut band, grid.width, local, cols);
+                resolve_row(row, cols, &scratch.id[local * TILE_W..], &scratch.depth[local * TILE_W..], planes, row_out, clear);
             }
-        });
+        }
+    });
 }
 
 /// Fills the tile's scratch from the band's existing pixels (`tri_id`, `depth` start at the

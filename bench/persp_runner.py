@@ -20,11 +20,18 @@ import persp
 
 import scenes
 
-# TEXTURE HOOK (S4): once persp has textures, set this to a function
-# ``(scene, frags, uv, threads) -> (H, W, 4) float32`` sampling ``scene.texture`` (RGBA uint8, row
-# 0 on top, repeat wrap) trilinearly at ``uv``; bench.py then asks llvmpipe to sample too
-# (``llvmpipe.py --textured``, a mipmapped GL_LINEAR_MIPMAP_LINEAR texture) and both sides time it.
-sample_texture = None
+def sample_texture(runner: "PerspRunner", frags: persp.Fragments) -> np.ndarray:
+    """S4's texturing: uv and its analytic derivatives from ``persp.interpolate(...,
+    derivatives=True)``, then ``persp.texture`` trilinear with repeat wrap, as llvmpipe's
+    GL_LINEAR_MIPMAP_LINEAR. Returns ``(H, W, 4) float32`` RGBA in [0, 1].
+
+    The GL side uploads the texture bottom row first (GL's ``v = 0`` is the image's last row);
+    persp's ``v`` runs down from the top row, so the runner samples at ``(u, 1 - v)``, flipped
+    once per vertex (interpolation commutes with that affine map), and the checker is linear
+    RGBA8 on both sides (``value / 255``).
+    """
+    uv, uv_dx, uv_dy = persp.interpolate(runner.uv_persp, frags, runner.scene.tri, threads=runner.threads, derivatives=True)
+    return persp.texture(runner.texture, uv, uv_dx, uv_dy, "trilinear", "repeat", threads=runner.threads)
 
 
 class PerspRunner:
@@ -32,7 +39,12 @@ class PerspRunner:
 
     def __init__(self, scene: scenes.Scene, threads: int) -> None:
         self.scene, self.threads = scene, threads
-        self.textured = sample_texture is not None and scene.texture is not None
+        self.textured = scene.texture is not None
+        if self.textured:
+            # Made once, as llvmpipe uploads the texture and builds its mipmaps once.
+            self.texture = persp.Texture(scene.texture, color_space="linear")
+            self.uv_persp = np.ascontiguousarray(scene.attr[:, :2], np.float32)
+            self.uv_persp[:, 1] = 1.0 - self.uv_persp[:, 1]
         self.frags = None
         self.attr_out = None
         self.reuse = {"rasterize": self._supports_out_raster()}
@@ -71,10 +83,10 @@ class PerspRunner:
         frags = self._rasterize(self.frags if reused and self.reuse["rasterize"] else None)
         t1 = time.perf_counter()
         attr = None
-        if self.scene.attr is not None:
+        if self.textured:
+            attr = sample_texture(self, frags)
+        elif self.scene.attr is not None:
             attr = self._interpolate(frags, self.attr_out if reused and self.reuse.get("interpolate") else None)
-            if self.textured:
-                attr = sample_texture(self.scene, frags, attr, self.threads)
         t2 = time.perf_counter()
         self.frags, self.attr_out = frags, attr
         return {"raster": 1e3 * (t1 - t0), "interp": 1e3 * (t2 - t1)}

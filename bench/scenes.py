@@ -12,7 +12,7 @@ texture. Front faces are counter-clockwise in NDC, as in persp and OpenGL's defa
 | S2        | dense mesh: a ~1M-triangle cube-sphere in perspective  | 1920 x 1080 |
 | S2-cull   | the same with back-face culling                        | 1920 x 1080 |
 | S3        | soup: 100k random triangles, depth complexity ~10      | 1920 x 1080 |
-| S4        | ground plane to the horizon, interpolated UVs          | 1920 x 1080 |
+| S4        | ground plane to the horizon, textured (trilinear)      | 1920 x 1080 |
 
 ``quick=True`` shrinks every scene (resolution and triangle count) for a smoke test.
 
@@ -42,8 +42,8 @@ class Scene:
     res: tuple[int, int]  # (H, W)
     attr: np.ndarray | None  # (N, C) float32, interpolated perspective-correct; None: G-buffer only
     cull: str  # "none" | "back"
-    # TEXTURE HOOK (S4): a (T, T, 4) uint8 RGBA checker to sample trilinearly at the interpolated
-    # UVs (attr[:, :2]) once persp has textures; until then both sides only interpolate the UVs.
+    # S4: a (T, T, 4) uint8 RGBA checker that both sides sample trilinearly at the interpolated
+    # UVs (attr[:, :2]); the bench's frame includes the sampling.
     texture: np.ndarray | None
     about: str
 
@@ -203,4 +203,4 @@ def ground_plane(name: str, quick: bool) -> Scene:
     a, b, c, d = i, i + (n + 1), i + (n + 1) + 1, i + 1
     tri = np.stack([np.stack([a, b, c], -1), np.stack([a, c, d], -1)], axis=2).reshape(-1, 3).astype(np.int32)
     uv = (np.column_stack([gx.ravel(), gz.ravel()]) / 4.0).astype(np.float32)
-    return Scene(name, pos, tri, (h, w), uv, "none", checker_texture(), f"ground plane, {len(tri)} triangles, UVs")
+    return Scene(name, pos, tri, (h, w), uv, "none", checker_texture(), f"ground plane, {len(tri)} triangles, 1024^2 checker, trilinear")

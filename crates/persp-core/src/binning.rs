@@ -74,27 +74,65 @@ impl TileBins<'_> {
     }
 }
 
-/// Bins the pieces of `batches` (in order) into the tiles of `grid`, reusing the lists in `bins`
-/// and `staged` (one list per batch). Runs in parallel, in two steps that keep triangle order:
-/// each batch lists its `(tile, entry)` pairs, stably sorted by tile; then each row of tiles
-/// takes, batch after batch, the pairs of its tiles (a binary search in each batch's list).
-pub fn bin_pieces(grid: TileGrid, batches: &[SetupBatch], staged: &mut Vec<Vec<(u32, u32)>>, bins: &mut Vec<Vec<u32>>) {
-    staged.resize_with(batches.len(), Vec::new);
-    staged.par_iter_mut().zip(batches).enumerate().for_each(|(b, (pairs, batch))| {
-        pairs.clear();
+/// One batch's bin entries, grouped by row of tiles: the first step of [`bin_pieces`], kept
+/// between calls for its memory.
+#[derive(Debug, Default)]
+pub struct StagedBatch {
+    /// `(tile, entry)` pairs in piece order.
+    pairs: Vec<(u32, u32)>,
+    /// The same pairs grouped by row of tiles, in piece order within a row.
+    by_row: Vec<(u32, u32)>,
+    /// `by_row[row_start[r]..row_start[r + 1]]` are the pairs of tile row `r`.
+    row_start: Vec<u32>,
+}
+
+impl StagedBatch {
+    /// Lists the batch's pairs and groups them by tile row with a counting sort (stable, so
+    /// pieces stay in order within each row; linear time, where a comparison sort of a dense
+    /// mesh's million entries cost a fifth of the frame).
+    fn stage(&mut self, grid: TileGrid, batch_index: usize, batch: &SetupBatch) {
+        self.pairs.clear();
         for (local, piece) in batch.coverage.iter().enumerate() {
-            let index = ((b as u32) << LOCAL_BITS) | local as u32;
-            push_tiles(grid, piece, index, pairs);
+            let index = ((batch_index as u32) << LOCAL_BITS) | local as u32;
+            push_tiles(grid, piece, index, &mut self.pairs);
         }
-        pairs.sort_by_key(|&(tile, _)| tile); // stable: pieces stay in order within a tile
-    });
+        let row_of = |tile: u32| tile as usize / grid.cols;
+        self.row_start.clear();
+        self.row_start.resize(grid.rows + 1, 0);
+        for &(tile, _) in &self.pairs {
+            self.row_start[row_of(tile) + 1] += 1;
+        }
+        for r in 0..grid.rows {
+            self.row_start[r + 1] += self.row_start[r];
+        }
+        self.by_row.resize(self.pairs.len(), (0, 0));
+        let mut next = self.row_start.clone();
+        for &pair in &self.pairs {
+            let slot = &mut next[row_of(pair.0)];
+            self.by_row[*slot as usize] = pair;
+            *slot += 1;
+        }
+    }
+
+    /// The pairs of tile row `r`.
+    fn row(&self, r: usize) -> &[(u32, u32)] {
+        &self.by_row[self.row_start[r] as usize..self.row_start[r + 1] as usize]
+    }
+}
+
+/// Bins the pieces of `batches` (in order) into the tiles of `grid`, reusing the lists in `bins`
+/// and `staged` (one per batch). Runs in parallel, in two steps that keep triangle order: each
+/// batch lists its `(tile, entry)` pairs grouped by row of tiles; then each row of tiles takes,
+/// batch after batch, the pairs of that row.
+pub fn bin_pieces(grid: TileGrid, batches: &[SetupBatch], staged: &mut Vec<StagedBatch>, bins: &mut Vec<Vec<u32>>) {
+    staged.resize_with(batches.len(), StagedBatch::default);
+    staged.par_iter_mut().zip(batches).enumerate().for_each(|(b, (st, batch))| st.stage(grid, b, batch));
     bins.resize_with(grid.rows * grid.cols, Vec::new);
     bins.par_chunks_mut(grid.cols).enumerate().for_each(|(tile_row, row_bins)| {
         row_bins.iter_mut().for_each(Vec::clear);
-        let (first, end) = ((tile_row * grid.cols) as u32, ((tile_row + 1) * grid.cols) as u32);
-        for pairs in staged.iter() {
-            let start = pairs.partition_point(|&(tile, _)| tile < first);
-            for &(tile, entry) in pairs[start..].iter().take_while(|&&(tile, _)| tile < end) {
+        let first = (tile_row * grid.cols) as u32;
+        for st in staged.iter() {
+            for &(tile, entry) in st.row(tile_row) {
                 row_bins[(tile - first) as usize].push(entry);
             }
         }

@@ -40,21 +40,22 @@ impl Edge {
         self.eval(pixel_center(col), pixel_center(row))
     }
 
-    /// Narrows the inclusive column range `[lo, hi]` of row `row` to the pixels whose centers have
-    /// `E >= 0`. Exact: `E` along a row is `S col + K` with integers `S`, `K`, solved by floor
-    /// division, so the span equals the per-pixel test bit for bit.
-    pub fn clip_row_span(&self, row: i64, lo: &mut i64, hi: &mut i64) {
+    /// The bound this edge puts on the columns of row `row` and of each row below it, stepped
+    /// row by row (see [`RowBound`]): the columns whose centers have `E >= 0`. Exact: `E` along
+    /// a row is `S col + K` with integers `S`, `K`, solved by floor division, so the span equals
+    /// the per-pixel test bit for bit.
+    pub fn row_bound(&self, row: i64) -> RowBound {
         let step = self.a * ONE_PIXEL;
         let k = self.a * HALF_PIXEL + self.b * pixel_center(row) + self.c;
-        if step > 0 {
-            // S col + K >= 0  <=>  col >= ceil(-K / S)
-            *lo = (*lo).max(-(k.div_euclid(step)));
-        } else if step < 0 {
-            // S col + K >= 0  <=>  col <= floor(K / -S)
-            *hi = (*hi).min(k.div_euclid(-step));
-        } else if k < 0 {
-            *hi = *lo - 1;
+        let row_step = self.b * ONE_PIXEL;
+        if step == 0 {
+            return RowBound { kind: BoundKind::Constant, q: k, rem: 0, d: 1, dq: row_step, dr: 0 };
         }
+        // S col + K >= 0 <=> col >= ceil(-K / S) = -floor(K / S) for S > 0, and
+        // col <= floor(K / -S) for S < 0: both a floor division of K by |S|.
+        let kind = if step > 0 { BoundKind::First } else { BoundKind::Last };
+        let d = step.abs();
+        RowBound { kind, q: k.div_euclid(d), rem: k.rem_euclid(d), d, dq: row_step.div_euclid(d), dr: row_step.rem_euclid(d) }
     }
 
     /// The largest value of `E` over the pixel centers of a rectangle of pixels (inclusive).
@@ -72,6 +73,58 @@ impl Edge {
     }
 }
 
+/// What an edge allows of one row's columns, stepped exactly to the next row: `E` along row `r`
+/// is `S col + K(r)`, with `K` growing by `b` pixels a row, so the floor division `K / |S|` that
+/// bounds the span is carried as a quotient and a remainder and updated by an addition and a
+/// compare per row. A piece pays two divisions per edge per tile instead of one per edge per
+/// row.
+#[derive(Debug, Clone, Copy)]
+pub struct RowBound {
+    kind: BoundKind,
+    /// `floor(K / d)` (for `Constant`: `K` itself).
+    q: i64,
+    /// `K - q d`, in `[0, d)`.
+    rem: i64,
+    d: i64,
+    /// The per-row change of `K`, as `dq d + dr` with `dr` in `[0, d)`.
+    dq: i64,
+    dr: i64,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum BoundKind {
+    /// Columns from `-q` on.
+    First,
+    /// Columns up to `q`.
+    Last,
+    /// A horizontal edge: every column if `q = K >= 0`, none otherwise.
+    Constant,
+}
+
+impl RowBound {
+    /// Narrows the inclusive column range `[lo, hi]` of the current row.
+    #[inline(always)]
+    pub fn clip(&self, lo: &mut i64, hi: &mut i64) {
+        match self.kind {
+            BoundKind::First => *lo = (*lo).max(-self.q),
+            BoundKind::Last => *hi = (*hi).min(self.q),
+            BoundKind::Constant if self.q < 0 => *hi = *lo - 1,
+            BoundKind::Constant => {}
+        }
+    }
+
+    /// Moves to the next row down.
+    #[inline(always)]
+    pub fn next_row(&mut self) {
+        self.q += self.dq;
+        self.rem += self.dr;
+        if self.rem >= self.d {
+            self.rem -= self.d;
+            self.q += 1;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -85,17 +138,19 @@ mod tests {
     }
 
     #[test]
-    fn row_span_matches_per_pixel_test() {
-        let pts = [[-300i64, 77], [5000, 1234], [130, 4000], [130, -50], [1024, 1024], [9, 9000]];
+    fn stepped_row_bounds_match_the_per_pixel_test() {
+        let pts = [[-300i64, 77], [5000, 1234], [130, 4000], [130, -50], [1024, 1024], [9, 9000], [-7, 1024]];
         for &p0 in &pts {
             for &p1 in &pts {
                 if p0 == p1 {
                     continue;
                 }
                 let e = Edge::new(p0, p1);
-                for row in -2..40 {
+                let mut bound = e.row_bound(-5);
+                for row in -5..60 {
                     let (mut lo, mut hi) = (-3, 40);
-                    e.clip_row_span(row, &mut lo, &mut hi);
+                    bound.clip(&mut lo, &mut hi);
+                    bound.next_row();
                     let (blo, bhi) = brute_span(&e, row, -3, 40);
                     if blo > bhi {
                         assert!(lo > hi, "edge {p0:?}->{p1:?} row {row}: expected empty, got {lo}..={hi}");

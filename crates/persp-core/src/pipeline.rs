@@ -4,14 +4,14 @@ use std::sync::Mutex;
 
 use rayon::prelude::*;
 
-use crate::binning::{BATCH_TRIANGLES, TILE_H, TileBins, TileGrid, bin_pieces};
+use crate::binning::{BATCH_TRIANGLES, StagedBatch, TILE_H, TileBins, TileGrid, bin_pieces};
 use crate::clip::ClipPlanes;
 use crate::error::Result;
 use crate::fragments::{TriangleData, Fragments, GBufferMut};
 use crate::input::{ClipMesh, CullMode, Resolution};
 use crate::raster::{TileScratch, raster_tile};
-use crate::resolve::{GBufferRow, PlaneCache, RowStaging, resolve_row};
-use crate::setup::{ClippedPiece, SetupBatch, SetupContext};
+use crate::resolve::{GBufferRow, RowStaging, resolve_row};
+use crate::setup::{ClippedPiece, Plane, SetupBatch, SetupContext};
 use crate::store::{self, Stores};
 use crate::threads;
 use crate::viewport::Viewport;
@@ -97,7 +97,7 @@ fn render(
 struct Workspace {
     batches: Vec<SetupBatch>,
     clipped: Vec<ClippedPiece>,
-    staged: Vec<Vec<(u32, u32)>>,
+    staged: Vec<StagedBatch>,
     bins: Vec<Vec<u32>>,
 }
 
@@ -124,15 +124,26 @@ impl Workspace {
     ) -> Result<()> {
         let pool = threads::pool(threads::thread_count(opts.threads)?)?;
         pool.install(|| {
+            let t0 = std::time::Instant::now();
             let viewport = Viewport::new(res);
             self.setup_all(mesh, viewport, res, opts.cull);
+            let t1 = std::time::Instant::now();
             let grid = TileGrid::new(res.width(), res.height());
             bin_pieces(grid, &self.batches, &mut self.staged, &mut self.bins);
+            let t2 = std::time::Instant::now();
             let bins = TileBins { grid, bins: &self.bins };
-            raster_and_resolve(mesh, &viewport, &self.batches, &bins, out, opts.simd, stores);
+            raster_and_resolve(&self.batches, &bins, out, opts.simd, stores);
+            let t3 = std::time::Instant::now();
             self.clipped.clear();
             self.clipped.extend(self.batches.iter().flat_map(|b| b.clipped.iter().copied()));
             triangles.refill(mesh, res, &self.clipped);
+            let t4 = std::time::Instant::now();
+            if std::env::var_os("PERSP_TRACE").is_some() {
+                let ms = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64() * 1e3;
+                let pieces: usize = self.batches.iter().map(|b| b.coverage.len()).sum();
+                let entries: usize = self.bins.iter().map(|b| b.len()).sum();
+                eprintln!("TRACE setup {:.2} bin {:.2} raster+resolve {:.2} refill {:.2} | pieces {pieces} entries {entries}", ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t3, t4));
+            }
         });
         Ok(())
     }
@@ -145,6 +156,7 @@ impl Workspace {
         self.batches.resize_with(n.div_ceil(BATCH_TRIANGLES), Default::default);
         self.batches.par_iter_mut().enumerate().for_each(|(chunk, batch)| {
             batch.clear();
+            batch.planes.resize(BATCH_TRIANGLES, [Plane::default(); 3]);
             for t in chunk * BATCH_TRIANGLES..((chunk + 1) * BATCH_TRIANGLES).min(n) {
                 let corners = mesh.corners(t);
                 ctx.setup(t as u32, &corners, &planes.clip(&corners), batch);
@@ -157,8 +169,6 @@ impl Workspace {
 /// output: no locking, no unsafe), rasters its tiles left to right, then resolves the band row by
 /// row across the whole image width.
 fn raster_and_resolve(
-    mesh: &ClipMesh,
-    viewport: &Viewport,
     batches: &[SetupBatch],
     bins: &TileBins<'_>,
     out: GBufferMut,
@@ -166,8 +176,8 @@ fn raster_and_resolve(
     stores: Stores,
 ) {
     let grid = bins.grid;
-    let init = <(Vec<TileScratch>, PlaneCache, RowStaging)>::default;
-    out.for_each_band(grid.width, TILE_H, init, |tile_row, (tiles, cache, stage), mut band| {
+    let init = <(Vec<TileScratch>, RowStaging)>::default;
+    out.for_each_band(grid.width, TILE_H, init, |tile_row, (tiles, stage), mut band| {
         tiles.resize_with(grid.cols, TileScratch::default);
         let mut rows = (0, 0);
         for (tile_col, tile) in tiles.iter_mut().enumerate() {
@@ -178,7 +188,7 @@ fn raster_and_resolve(
         for row in rows.0..=rows.1 {
             let local = (row - rows.0) as usize;
             let row_out = GBufferRow::in_band(&mut band, grid.width, local, (0, grid.width as i64 - 1));
-            resolve_row(row, local, tiles, cache, mesh, viewport, stage, row_out, simd, stores);
+            resolve_row(row, local, tiles, batches, stage, row_out, simd, stores);
         }
         store::fence();
     });

@@ -2,8 +2,8 @@
 //!
 //! Walks the tile's bin in order. For each piece and each of its rows inside the tile, the covered
 //! pixels form one span (a triangle is convex), found exactly by solving each integer edge
-//! function for its sign change (`Edge::clip_row_span`), so the inner loop has no coverage test at
-//! all, only the depth test: the key is `z/w` from the piece's depth plane, evaluated in f64 and
+//! function for its sign change (`Edge::row_bound`, a floor division stepped from row to row), so
+//! the inner loop has no coverage test at all, only the depth test: the key is `z/w` from the piece's depth plane, evaluated in f64 and
 //! rounded to f32 (the value the output shows, so that "equal depth" means equal output depth),
 //! and a pixel is taken only by a strictly smaller key. Since pieces arrive in triangle order, an
 //! exact tie keeps the lower triangle index.
@@ -141,11 +141,13 @@ fn raster_tile_generic(
             raster_narrow(piece, (r0, r1), (c0, c1), rows, cols, scratch);
             continue;
         }
+        let mut bounds = piece.edges.map(|e| e.row_bound(r0));
         for row in r0..=r1 {
             let (mut lo, mut hi) = (c0, c1);
             if !full {
-                for edge in &piece.edges {
-                    edge.clip_row_span(row, &mut lo, &mut hi);
+                for bound in &mut bounds {
+                    bound.clip(&mut lo, &mut hi);
+                    bound.next_row();
                 }
                 if lo > hi {
                     continue;

@@ -1,8 +1,8 @@
 //! Stage 7, **resolve**: a band of tiles' visibility (winner and depth per pixel) into the
 //! G-buffer, one image row at a time.
 //!
-//! Once per run of pixels with the same winner, its weight planes are recomputed from its corners
-//! ([`WeightPlanes::new`], the function setup uses). Once per covered pixel they give
+//! Once per run of pixels with the same winner, its weight planes are read from what setup
+//! computed (`SetupBatch::planes`). Once per covered pixel they give
 //! `q_i = b_i / w` (setup's module doc),
 //! then `w = 1 / sum q` (paper eq. 12) and `b_i = q_i / sum q` (eq. 16), in f64, rounded once to
 //! f32. Runs of pixels with the same winner share the planes' row parts, and the loop over a run
@@ -16,12 +16,10 @@
 //! plane, with non-temporal stores (`store`) into reused buffers, which write the G-buffer
 //! without first reading it.
 
-use crate::binning::TILE_W;
+use crate::binning::{BATCH_TRIANGLES, TILE_W};
 use crate::fragments::GBufferMut;
 use crate::raster::{EMPTY, TileScratch};
-use crate::input::ClipMesh;
-use crate::setup::{Plane, WeightPlanes};
-use crate::viewport::Viewport;
+use crate::setup::{Plane, SetupBatch};
 use crate::store::Stores;
 
 /// One image row of the G-buffer, as slices of the output planes.
@@ -56,9 +54,7 @@ pub fn resolve_row(
     row: i64,
     local: usize,
     tiles: &[TileScratch],
-    cache: &mut PlaneCache,
-    mesh: &ClipMesh,
-    viewport: &Viewport,
+    batches: &[SetupBatch],
     stage: &mut RowStaging,
     out: GBufferRow<'_>,
     simd: bool,
@@ -67,10 +63,10 @@ pub fn resolve_row(
     #[cfg(target_arch = "x86_64")]
     if simd && crate::simd::avx2_available() {
         // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        unsafe { resolve_row_avx2(row, local, tiles, cache, mesh, viewport, stage, out, stores) };
+        unsafe { resolve_row_avx2(row, local, tiles, batches, stage, out, stores) };
         return;
     }
-    resolve_row_generic(row, local, tiles, cache, mesh, viewport, stage, out, stores);
+    resolve_row_generic(row, local, tiles, batches, stage, out, stores);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -80,14 +76,12 @@ fn resolve_row_avx2(
     row: i64,
     local: usize,
     tiles: &[TileScratch],
-    cache: &mut PlaneCache,
-    mesh: &ClipMesh,
-    viewport: &Viewport,
+    batches: &[SetupBatch],
     stage: &mut RowStaging,
     out: GBufferRow<'_>,
     stores: Stores,
 ) {
-    resolve_row_generic(row, local, tiles, cache, mesh, viewport, stage, out, stores);
+    resolve_row_generic(row, local, tiles, batches, stage, out, stores);
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -96,9 +90,7 @@ fn resolve_row_generic(
     row: i64,
     local: usize,
     tiles: &[TileScratch],
-    cache: &mut PlaneCache,
-    mesh: &ClipMesh,
-    viewport: &Viewport,
+    batches: &[SetupBatch],
     stage: &mut RowStaging,
     image: GBufferRow<'_>,
     stores: Stores,
@@ -108,7 +100,7 @@ fn resolve_row_generic(
     for (tile_col, tile) in tiles.iter().enumerate() {
         let first = tile_col * TILE_W;
         let n = TILE_W.min(width - first);
-        let mut out = stage.span(first..first + n);
+        let (mut out, weights) = stage.span(first..first + n);
         let first_col = first as i64;
         match tile.sole {
             Some(sole) => {
@@ -116,7 +108,7 @@ fn resolve_row_generic(
                 for (i, z) in out.depth.iter_mut().enumerate() {
                     *z = sole.depth.at((first_col + i as i64) as f64, row_part) as f32;
                 }
-                resolve_triangle(sole.id, row, first_col, cache, mesh, viewport, &mut out, 0..n);
+                resolve_triangle(sole.id, row, first_col, batches, &mut out, weights, 0..n);
             }
             None => {
                 let ids = &tile.id[local * TILE_W..][..n];
@@ -128,7 +120,7 @@ fn resolve_row_generic(
                     if id == EMPTY {
                         clear(&mut out, start..end);
                     } else {
-                        resolve_triangle(id, row, first_col, cache, mesh, viewport, &mut out, start..end);
+                        resolve_triangle(id, row, first_col, batches, &mut out, weights, start..end);
                     }
                     start = end;
                 }
@@ -157,18 +149,17 @@ fn resolve_triangle(
     id: u32,
     row: i64,
     first_col: i64,
-    cache: &mut PlaneCache,
-    mesh: &ClipMesh,
-    viewport: &Viewport,
+    batches: &[SetupBatch],
     out: &mut GBufferRow<'_>,
+    weights: &mut Weights,
     run: std::ops::Range<usize>,
 ) {
-    let planes = cache.get(id, mesh, viewport);
+    let planes = batches[id as usize / BATCH_TRIANGLES].planes[id as usize % BATCH_TRIANGLES];
     let r = row as f64;
     let row_parts = planes.map(|p| p.row_part(r));
     out.tri_id[run.clone()].fill(id as i32);
     let run_col = (first_col + run.start as i64) as f64;
-    let bad = resolve_run(&planes, row_parts, run_col, &out.depth[run.clone()], &mut out.bary[run.clone()], &mut out.w[run.clone()]);
+    let bad = resolve_run(&planes, row_parts, run_col, &out.depth[run.clone()], weights, &mut out.bary[run.clone()], &mut out.w[run.clone()]);
     // Unresolvable centers (module doc) are rare: blank them in a second pass over the staged
     // run, so that the pass above stays branch-free and vectorized.
     if bad {
@@ -177,13 +168,20 @@ fn resolve_triangle(
 }
 
 /// The weights and `w` of a run of pixels of one triangle, whose `depth`s are given: the
-/// vectorized heart of resolve. Computed into separate arrays first (they vectorize 4 doubles
-/// wide), then interleaved. Returns whether some pixel is [`unresolvable`], found in the same
+/// vectorized heart of resolve. Computed into the separate arrays of `b` first (they vectorize 4
+/// doubles wide), then interleaved. Returns whether some pixel is [`unresolvable`], found in the same
 /// branch-free pass.
 #[inline(always)]
-fn resolve_run(planes: &[Plane; 3], row_parts: [f64; 3], first_col: f64, depth: &[f32], bary: &mut [[f32; 3]], w: &mut [f32]) -> bool {
+fn resolve_run(
+    planes: &[Plane; 3],
+    row_parts: [f64; 3],
+    first_col: f64,
+    depth: &[f32],
+    b: &mut Weights,
+    bary: &mut [[f32; 3]],
+    w: &mut [f32],
+) -> bool {
     let n = w.len();
-    let mut b = [[0.0f32; TILE_W]; 3];
     let mut bad = false;
     for i in 0..n {
         let c = first_col + i as f64;
@@ -222,43 +220,24 @@ fn blank_unresolvable(out: &mut GBufferRow<'_>, run: std::ops::Range<usize>) {
     }
 }
 
-/// The weight planes of recently seen triangles, so that a small triangle spanning several rows
-/// (or tiles) is set up once per worker rather than once per run. Entries are pure functions of
-/// the triangle, so hits and misses give the same bytes.
-pub struct PlaneCache {
-    keys: Box<[u32; PLANE_CACHE]>,
-    planes: Box<[[Plane; 3]; PLANE_CACHE]>,
-}
-
-/// Entries of a [`PlaneCache`] (direct-mapped by triangle index): 36 KiB.
-const PLANE_CACHE: usize = 512;
-
-impl Default for PlaneCache {
-    fn default() -> Self {
-        PlaneCache { keys: Box::new([EMPTY; PLANE_CACHE]), planes: Box::new([[Plane::default(); 3]; PLANE_CACHE]) }
-    }
-}
-
-impl PlaneCache {
-    #[inline]
-    fn get(&mut self, id: u32, mesh: &ClipMesh, viewport: &Viewport) -> [Plane; 3] {
-        let slot = id as usize % PLANE_CACHE;
-        if self.keys[slot] != id {
-            // Setup produced coverage for this triangle, so its planes exist (it is not edge-on).
-            self.planes[slot] = WeightPlanes::new(viewport, &mesh.corners(id as usize)).map_or([Plane::default(); 3], |p| p.q);
-            self.keys[slot] = id;
-        }
-        self.planes[slot]
-    }
-}
-
 /// One image row of output, resolved before it is copied to the image; kept by each worker.
-#[derive(Default)]
 pub struct RowStaging {
     tri_id: Vec<i32>,
     bary: Vec<[f32; 3]>,
     depth: Vec<f32>,
     w: Vec<f32>,
+    /// Scratch of `resolve_run` (kept here: zeroing it for each run of a dense mesh's two or
+    /// three pixels cost more than the run).
+    weights: Box<Weights>,
+}
+
+/// Per weight, one value per pixel of a run.
+type Weights = [[f32; TILE_W]; 3];
+
+impl Default for RowStaging {
+    fn default() -> Self {
+        RowStaging { tri_id: Vec::new(), bary: Vec::new(), depth: Vec::new(), w: Vec::new(), weights: Box::new([[0.0; TILE_W]; 3]) }
+    }
 }
 
 impl RowStaging {
@@ -269,12 +248,14 @@ impl RowStaging {
         self.w.resize(width, 0.0);
     }
 
-    fn span(&mut self, cols: std::ops::Range<usize>) -> GBufferRow<'_> {
-        GBufferRow {
+    /// Columns `cols` of the staged row, and the run scratch.
+    fn span(&mut self, cols: std::ops::Range<usize>) -> (GBufferRow<'_>, &mut Weights) {
+        let row = GBufferRow {
             tri_id: &mut self.tri_id[cols.clone()],
             bary: &mut self.bary[cols.clone()],
             depth: &mut self.depth[cols.clone()],
             w: &mut self.w[cols],
-        }
+        };
+        (row, &mut self.weights)
     }
 }

@@ -26,6 +26,7 @@
 //! re-ordered so that its interior has `E >= 0` (one case for the rest of the pipeline); pieces
 //! whose snapped area is zero cover nothing and are dropped.
 
+use crate::binning::BATCH_TRIANGLES;
 use crate::clip::{ClipVertex, Clipped};
 use crate::edge::Edge;
 use crate::fixed::{first_center_at_or_after, last_center_at_or_before, snap};
@@ -145,6 +146,10 @@ impl ClippedPiece {
 pub struct SetupBatch {
     pub coverage: Vec<CoverageTri>,
     pub clipped: Vec<ClippedPiece>,
+    /// The weight planes of the batch's triangles, by index within the batch (`parent %
+    /// BATCH_TRIANGLES`), written for each triangle that has coverage: resolve reads them
+    /// there instead of computing them again for every triangle it shows.
+    pub planes: Vec<[Plane; 3]>,
 }
 
 impl SetupBatch {
@@ -177,7 +182,7 @@ impl SetupContext {
                     return;
                 }
                 if let Some(piece) = self.snap(pixel) {
-                    if let Some(depth) = self.depth_plane(corners) {
+                    if let Some(depth) = self.depth_plane(parent, corners, out) {
                         out.coverage.push(piece.with(depth, parent));
                     }
                 }
@@ -190,7 +195,7 @@ impl SetupContext {
                     let fan = [&verts[0], &verts[i], &verts[i + 1]];
                     let pixel = fan.map(px);
                     let Some(piece) = self.snap(pixel) else { continue };
-                    let Some(depth) = *depth.get_or_insert_with(|| self.depth_plane(corners)) else { return };
+                    let Some(depth) = *depth.get_or_insert_with(|| self.depth_plane(parent, corners, out)) else { return };
                     out.coverage.push(piece.with(depth, parent));
                     out.clipped.push(ClippedPiece { parent, pixel, bary: fan.map(|v| v.bary) });
                 }
@@ -211,15 +216,20 @@ impl SetupContext {
         }
     }
 
-    /// The `z/w` plane of a triangle, or `None` if it is culled or edge-on.
-    fn depth_plane(&self, corners: &[[f32; 4]; 3]) -> Option<Plane> {
+    /// The `z/w` plane of triangle `parent`, or `None` if it is culled or edge-on; its weight
+    /// planes go to `out.planes`.
+    fn depth_plane(&self, parent: u32, corners: &[[f32; 4]; 3], out: &mut SetupBatch) -> Option<Plane> {
         let planes = WeightPlanes::new(&self.viewport, corners)?;
         let culled = match self.cull {
             CullMode::None => false,
             CullMode::Back => planes.det < 0.0,
             CullMode::Front => planes.det > 0.0,
         };
-        (!culled).then(|| Plane::scaled_sum(&planes.q, corners.map(|c| c[2] as f64)))
+        if culled {
+            return None;
+        }
+        out.planes[parent as usize % BATCH_TRIANGLES] = planes.q;
+        Some(Plane::scaled_sum(&planes.q, corners.map(|c| c[2] as f64)))
     }
 
     /// Snaps one piece; `None` if it can cover no pixel center.

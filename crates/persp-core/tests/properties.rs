@@ -51,19 +51,24 @@ proptest! {
         }
     }
 
-    /// The exact row span equals the per-pixel edge test for any edge.
+    /// The exact row spans, stepped from row to row, equal the per-pixel edge test for any edge.
     #[test]
     fn row_spans_match_the_per_pixel_test(
         p0 in prop::array::uniform2(-40_000i64..40_000),
         p1 in prop::array::uniform2(-40_000i64..40_000),
-        row in -5i64..200,
+        first in -5i64..200,
+        rows in 1i64..40,
     ) {
         prop_assume!(p0 != p1);
         let e = Edge::new(p0, p1);
-        let (mut lo, mut hi) = (-3i64, 150i64);
-        e.clip_row_span(row, &mut lo, &mut hi);
-        for col in -3..=150 {
-            prop_assert_eq!(col >= lo && col <= hi, e.at_pixel(row, col) >= 0, "col {}", col);
+        let mut bound = e.row_bound(first);
+        for row in first..first + rows {
+            let (mut lo, mut hi) = (-3i64, 150i64);
+            bound.clip(&mut lo, &mut hi);
+            bound.next_row();
+            for col in -3..=150 {
+                prop_assert_eq!(col >= lo && col <= hi, e.at_pixel(row, col) >= 0, "row {} col {}", row, col);
+            }
         }
     }
 

@@ -66,7 +66,7 @@ pub fn resolve_row(
         unsafe { resolve_row_avx2(row, local, tiles, batches, stage, out, stores) };
         return;
     }
-    resolve_row_generic(row, local, tiles, batches, stage, out, stores);
+    resolve_row_generic::<false>(row, local, tiles, batches, stage, out, stores);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -81,12 +81,14 @@ fn resolve_row_avx2(
     out: GBufferRow<'_>,
     stores: Stores,
 ) {
-    resolve_row_generic(row, local, tiles, batches, stage, out, stores);
+    resolve_row_generic::<true>(row, local, tiles, batches, stage, out, stores);
 }
 
+/// `AVX2`: whether the CPU has AVX2 (the caller is compiled for it), so that runs can take the
+/// hand-vectorized kernel.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn resolve_row_generic(
+fn resolve_row_generic<const AVX2: bool>(
     row: i64,
     local: usize,
     tiles: &[TileScratch],
@@ -106,9 +108,11 @@ fn resolve_row_generic(
             Some(sole) => {
                 let row_part = sole.depth.row_part(row as f64);
                 for (i, z) in out.depth.iter_mut().enumerate() {
-                    *z = sole.depth.at((first_col + i as i64) as f64, row_part) as f32;
+                    // The column through i32: the same exact integer in f64, and a conversion
+                    // that vectorizes.
+                    *z = sole.depth.at(first_col as f64 + (i as i32) as f64, row_part) as f32;
                 }
-                resolve_triangle(sole.id, row, first_col, batches, &mut out, weights, 0..n);
+                resolve_triangle::<AVX2>(sole.id, row, first_col, batches, &mut out, weights, 0..n);
             }
             None => {
                 let ids = &tile.id[local * TILE_W..][..n];
@@ -120,7 +124,7 @@ fn resolve_row_generic(
                     if id == EMPTY {
                         clear(&mut out, start..end);
                     } else {
-                        resolve_triangle(id, row, first_col, batches, &mut out, weights, start..end);
+                        resolve_triangle::<AVX2>(id, row, first_col, batches, &mut out, weights, start..end);
                     }
                     start = end;
                 }
@@ -145,7 +149,7 @@ fn clear(out: &mut GBufferRow<'_>, run: std::ops::Range<usize>) {
 /// row `row`; `out` starts at image column `first_col`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn resolve_triangle(
+fn resolve_triangle<const AVX2: bool>(
     id: u32,
     row: i64,
     first_col: i64,
@@ -159,7 +163,12 @@ fn resolve_triangle(
     let row_parts = planes.map(|p| p.row_part(r));
     out.tri_id[run.clone()].fill(id as i32);
     let run_col = (first_col + run.start as i64) as f64;
-    let bad = resolve_run(&planes, row_parts, run_col, &out.depth[run.clone()], weights, &mut out.bary[run.clone()], &mut out.w[run.clone()]);
+    let (depth, bary, w) = (&out.depth[run.clone()], &mut out.bary[run.clone()], &mut out.w[run.clone()]);
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `AVX2` says the CPU has AVX2.
+    let bad = if AVX2 { unsafe { resolve_run_avx2(&planes, row_parts, run_col, depth, weights, bary, w) } } else { resolve_run(&planes, row_parts, run_col, depth, weights, bary, w) };
+    #[cfg(not(target_arch = "x86_64"))]
+    let bad = resolve_run(&planes, row_parts, run_col, depth, weights, bary, w);
     // Unresolvable centers (module doc) are rare: blank them in a second pass over the staged
     // run, so that the pass above stays branch-free and vectorized.
     if bad {
@@ -184,7 +193,7 @@ fn resolve_run(
     let n = w.len();
     let mut bad = false;
     for i in 0..n {
-        let c = first_col + i as f64;
+        let c = first_col + (i as i32) as f64;
         let q = [0, 1, 2].map(|k| planes[k].at(c, row_parts[k]));
         let inv = 1.0 / (q[0] + q[1] + q[2]);
         for k in 0..3 {
@@ -197,6 +206,68 @@ fn resolve_run(
         *out = [b[0][i], b[1][i], b[2][i]];
     }
     bad
+}
+
+/// [`resolve_run`] four pixels at a time in AVX2 registers (the compiler's own vectorization of
+/// it spends most of its instructions converting and shuffling), weights interleaved in
+/// registers, then the rest through `resolve_run`. The same operations in the same order,
+/// without FMA, so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn resolve_run_avx2(
+    planes: &[Plane; 3],
+    row_parts: [f64; 3],
+    first_col: f64,
+    depth: &[f32],
+    b: &mut Weights,
+    bary: &mut [[f32; 3]],
+    w: &mut [f32],
+) -> bool {
+    use std::arch::x86_64::*;
+    let n = w.len();
+    if n < 4 {
+        return resolve_run(planes, row_parts, first_col, depth, b, bary, w);
+    }
+    let vectors = n / 4 * 4;
+    let a = planes.map(|p| _mm256_set1_pd(p.a));
+    let k = row_parts.map(|r| _mm256_set1_pd(r));
+    let (one, four) = (_mm256_set1_pd(1.0), _mm256_set1_pd(4.0));
+    let (lo, hi, inf, zero) = (_mm_set1_ps(-1.0), _mm_set1_ps(2.0), _mm_set1_ps(f32::INFINITY), _mm_setzero_ps());
+    let mut col = _mm256_add_pd(_mm256_set1_pd(first_col), _mm256_set_pd(3.0, 2.0, 1.0, 0.0));
+    let mut ok = _mm_castsi128_ps(_mm_set1_epi32(-1));
+    let mut i = 0;
+    while i < vectors {
+        // Plane::at: a * col + row_part.
+        let q = [0, 1, 2].map(|j| _mm256_add_pd(_mm256_mul_pd(a[j], col), k[j]));
+        let inv = _mm256_div_pd(one, _mm256_add_pd(_mm256_add_pd(q[0], q[1]), q[2]));
+        let [x, y, zw] = q.map(|q| _mm256_cvtpd_ps(_mm256_mul_pd(q, inv)));
+        let wv = _mm256_cvtpd_ps(inv);
+        // Interleave the weights of four pixels: x0 y0 z0 x1 | y1 z1 x2 y2 | z2 x3 y3 z3.
+        let (t0, t1) = (_mm_unpacklo_ps(x, y), _mm_unpackhi_ps(x, y)); // x0 y0 x1 y1, x2 y2 x3 y3
+        let u = _mm_shuffle_ps::<0xE4>(zw, t0); // z0 z1 x1 y1
+        let v = _mm_shuffle_ps::<0xEE>(zw, t1); // z2 z3 x3 y3
+        let aos = [_mm_shuffle_ps::<0x84>(t0, u), _mm_shuffle_ps::<0x47>(u, t1), _mm_shuffle_ps::<0x78>(v, v)];
+        // SAFETY: i + 4 <= n, the length of `w`, `depth` and `bary` (3 floats a pixel).
+        let z = unsafe {
+            _mm_storeu_ps(w.as_mut_ptr().add(i), wv);
+            let dst = bary.as_mut_ptr().add(i).cast::<f32>();
+            for (j, v) in aos.iter().enumerate() {
+                _mm_storeu_ps(dst.add(4 * j), *v);
+            }
+            _mm_loadu_ps(depth.as_ptr().add(i))
+        };
+        // unresolvable(), lane by lane: ordered compares are false for NaN, as Rust's are.
+        let mut good = _mm_and_ps(_mm_cmp_ps::<_CMP_LT_OQ>(z, inf), _mm_cmp_ps::<_CMP_GT_OQ>(wv, zero));
+        good = _mm_and_ps(good, _mm_cmp_ps::<_CMP_LT_OQ>(wv, inf));
+        for v in [x, y, zw] {
+            good = _mm_and_ps(good, _mm_and_ps(_mm_cmp_ps::<_CMP_GE_OQ>(v, lo), _mm_cmp_ps::<_CMP_LE_OQ>(v, hi)));
+        }
+        ok = _mm_and_ps(ok, good);
+        col = _mm256_add_pd(col, four);
+        i += 4;
+    }
+    let tail = resolve_run(planes, row_parts, first_col + vectors as f64, &depth[vectors..], b, &mut bary[vectors..], &mut w[vectors..]);
+    tail | (_mm_movemask_ps(ok) != 0xF)
 }
 
 /// Whether a covered center cannot be resolved: beyond the triangle's horizon (`1/w <= 0` there:

@@ -30,8 +30,10 @@ pub const EMPTY: u32 = u32::MAX;
 
 /// Per-tile scratch, reused from tile to tile by one worker.
 pub struct TileScratch {
-    pub depth: Box<[f32; TILE_W * TILE_H]>,
-    pub id: Box<[u32; TILE_W * TILE_H]>,
+    /// `TILE_W * TILE_H` pixels, row-major, then `SPAN_LANES` that no pixel maps to, so that
+    /// the vector kernel's last 8-pixel window never leaves the array.
+    pub depth: Box<[f32; SCRATCH]>,
+    pub id: Box<[u32; SCRATCH]>,
     /// Set by [`raster_tile`] when one piece covers the whole tile; `depth` and `id` are then
     /// not written.
     pub sole: Option<SolePiece>,
@@ -49,8 +51,8 @@ pub struct SolePiece {
 impl Default for TileScratch {
     fn default() -> Self {
         TileScratch {
-            depth: Box::new([f32::INFINITY; TILE_W * TILE_H]),
-            id: Box::new([EMPTY; TILE_W * TILE_H]),
+            depth: Box::new([f32::INFINITY; SCRATCH]),
+            id: Box::new([EMPTY; SCRATCH]),
             sole: None,
         }
     }
@@ -108,19 +110,20 @@ pub fn raster_tile_over(
         unsafe { raster_tile_avx2(rows, cols, bin, batches, scratch) };
         return;
     }
-    raster_tile_generic(rows, cols, bin, batches, scratch);
+    raster_tile_generic::<false>(rows, cols, bin, batches, scratch);
 }
 
-/// The same code compiled for AVX2: the compiler vectorizes the depth loop 4 doubles wide. No FMA
-/// is enabled, so every result is bit-identical to the generic path (tested).
+/// The same code compiled for AVX2, spans through the hand-vectorized [`depth_test_span_avx2`].
+/// No FMA is enabled, so every result is bit-identical to the generic path (tested).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn raster_tile_avx2(rows: (i64, i64), cols: (i64, i64), bin: &[u32], batches: &[SetupBatch], scratch: &mut TileScratch) {
-    raster_tile_generic(rows, cols, bin, batches, scratch);
+    raster_tile_generic::<true>(rows, cols, bin, batches, scratch);
 }
 
+/// `AVX2`: whether the CPU has AVX2 (the caller is compiled for it).
 #[inline(always)]
-fn raster_tile_generic(
+fn raster_tile_generic<const AVX2: bool>(
     rows: (i64, i64),
     cols: (i64, i64),
     bin: &[u32],
@@ -156,12 +159,19 @@ fn raster_tile_generic(
             let base = (row - rows.0) as usize * TILE_W;
             let start = base + (lo - cols.0) as usize;
             let end = base + (hi - cols.0) as usize + 1;
+            let row_part = piece.depth.row_part(row as f64);
+            #[cfg(target_arch = "x86_64")]
+            if AVX2 {
+                // SAFETY: `AVX2` says the CPU has AVX2.
+                unsafe { depth_test_span_avx2(scratch, start..end, lo as f64, piece.depth.a, row_part, piece.parent) };
+                continue;
+            }
             depth_test_span(
                 &mut scratch.depth[start..end],
                 &mut scratch.id[start..end],
                 lo as f64,
                 piece.depth.a,
-                piece.depth.row_part(row as f64),
+                row_part,
                 piece.parent,
             );
         }
@@ -227,9 +237,55 @@ fn raster_narrow(
 #[inline(always)]
 fn depth_test_span(depth: &mut [f32], id: &mut [u32], first_col: f64, a: f64, row_part: f64, winner: u32) {
     for (i, (d, id)) in depth.iter_mut().zip(id.iter_mut()).enumerate() {
-        let z = (a * (first_col + i as f64) + row_part) as f32; // = Plane::at, bit for bit
+        // = Plane::at, bit for bit; the offset through i32 (exact, and it vectorizes).
+        let z = (a * (first_col + (i as i32) as f64) + row_part) as f32;
         let nearer = z < *d;
         *d = if nearer { z } else { *d };
         *id = if nearer { winner } else { *id };
+    }
+}
+
+/// Pixels per step of [`depth_test_span_avx2`].
+const SPAN_LANES: usize = 8;
+
+/// Scratch elements a tile keeps: its pixels and the vector kernel's overhang.
+const SCRATCH: usize = TILE_W * TILE_H + SPAN_LANES;
+
+/// [`depth_test_span`] over `scratch[span]`, eight pixels a step in AVX2 registers (two f64
+/// vectors of `z`, rounded to one f32 vector), the last step masked to the span: lanes past its
+/// end store back what they loaded. The compiler's own vectorization of the loop spent most of
+/// its instructions on the scalar remainder of each row. Same arithmetic, same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn depth_test_span_avx2(scratch: &mut TileScratch, span: std::ops::Range<usize>, first_col: f64, a: f64, row_part: f64, winner: u32) {
+    use std::arch::x86_64::*;
+    assert!(span.start <= span.end && span.end <= TILE_W * TILE_H);
+    let (av, kv) = (_mm256_set1_pd(a), _mm256_set1_pd(row_part));
+    let eight = _mm256_set1_pd(SPAN_LANES as f64);
+    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let winner = _mm256_set1_epi32(winner as i32);
+    let mut col_lo = _mm256_add_pd(_mm256_set1_pd(first_col), _mm256_setr_pd(0.0, 1.0, 2.0, 3.0));
+    let mut col_hi = _mm256_add_pd(_mm256_set1_pd(first_col), _mm256_setr_pd(4.0, 5.0, 6.0, 7.0));
+    let mut i = span.start;
+    while i < span.end {
+        // Lanes inside the span: lane < end - i.
+        let inside = _mm256_cmpgt_epi32(_mm256_set1_epi32((span.end - i) as i32), lane);
+        // Plane::at: a * col + row_part, rounded to f32.
+        let z_lo = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(av, col_lo), kv));
+        let z_hi = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(av, col_hi), kv));
+        let z = _mm256_set_m128(z_hi, z_lo);
+        // SAFETY: i < span.end <= TILE_W * TILE_H, so i + 8 <= SCRATCH.
+        unsafe {
+            let dp = scratch.depth.as_mut_ptr().add(i);
+            let ip = scratch.id.as_mut_ptr().add(i).cast::<__m256i>();
+            let d = _mm256_loadu_ps(dp);
+            let nearer = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(z, d), _mm256_castsi256_ps(inside));
+            _mm256_storeu_ps(dp, _mm256_blendv_ps(d, z, nearer));
+            let ids = _mm256_loadu_si256(ip);
+            _mm256_storeu_si256(ip, _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(ids), _mm256_castsi256_ps(winner), nearer)));
+        }
+        col_lo = _mm256_add_pd(col_lo, eight);
+        col_hi = _mm256_add_pd(col_hi, eight);
+        i += SPAN_LANES;
     }
 }

@@ -141,6 +141,12 @@ fn raster_tile_generic<const AVX2: bool>(
         let (r0, r1) = (rows.0.max(br0), rows.1.min(br1));
         let (c0, c1) = (cols.0.max(bc0), cols.1.min(bc1));
         if !full && c1 - c0 < NARROW {
+            #[cfg(target_arch = "x86_64")]
+            if AVX2 {
+                // SAFETY: `AVX2` says the CPU has AVX2.
+                unsafe { raster_narrow_avx2(piece, (r0, r1), (c0, c1), rows, cols, scratch) };
+                continue;
+            }
             raster_narrow(piece, (r0, r1), (c0, c1), rows, cols, scratch);
             continue;
         }
@@ -199,8 +205,9 @@ fn prefetch(piece: &CoverageTri) {
     let _ = piece;
 }
 
-/// Pieces spanning fewer columns than this in a tile are covered pixel by pixel.
-const NARROW: i64 = 8;
+/// Pieces spanning fewer columns than this in a tile are covered pixel by pixel (no divisions),
+/// or by one 8-lane vector step per row.
+const NARROW: i64 = SPAN_LANES as i64;
 
 /// Coverage by stepping the edge functions across each row of a narrow piece.
 #[inline(always)]
@@ -251,41 +258,125 @@ const SPAN_LANES: usize = 8;
 /// Scratch elements a tile keeps: its pixels and the vector kernel's overhang.
 const SCRATCH: usize = TILE_W * TILE_H + SPAN_LANES;
 
-/// [`depth_test_span`] over `scratch[span]`, eight pixels a step in AVX2 registers (two f64
-/// vectors of `z`, rounded to one f32 vector), the last step masked to the span: lanes past its
-/// end store back what they loaded. The compiler's own vectorization of the loop spent most of
-/// its instructions on the scalar remainder of each row. Same arithmetic, same bits.
+/// [`depth_test_span`] over `scratch[span]`, eight pixels a step in AVX2 registers, the last
+/// step masked to the span. The compiler's own vectorization of the loop spent most of its
+/// instructions on the scalar remainder of each row. Same arithmetic, same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn depth_test_span_avx2(scratch: &mut TileScratch, span: std::ops::Range<usize>, first_col: f64, a: f64, row_part: f64, winner: u32) {
     use std::arch::x86_64::*;
     assert!(span.start <= span.end && span.end <= TILE_W * TILE_H);
-    let (av, kv) = (_mm256_set1_pd(a), _mm256_set1_pd(row_part));
-    let eight = _mm256_set1_pd(SPAN_LANES as f64);
+    let plane = Plane8::new(a, row_part);
     let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     let winner = _mm256_set1_epi32(winner as i32);
-    let mut col_lo = _mm256_add_pd(_mm256_set1_pd(first_col), _mm256_setr_pd(0.0, 1.0, 2.0, 3.0));
-    let mut col_hi = _mm256_add_pd(_mm256_set1_pd(first_col), _mm256_setr_pd(4.0, 5.0, 6.0, 7.0));
+    let mut col = first_col;
     let mut i = span.start;
     while i < span.end {
         // Lanes inside the span: lane < end - i.
         let inside = _mm256_cmpgt_epi32(_mm256_set1_epi32((span.end - i) as i32), lane);
-        // Plane::at: a * col + row_part, rounded to f32.
-        let z_lo = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(av, col_lo), kv));
-        let z_hi = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(av, col_hi), kv));
-        let z = _mm256_set_m128(z_hi, z_lo);
-        // SAFETY: i < span.end <= TILE_W * TILE_H, so i + 8 <= SCRATCH.
-        unsafe {
-            let dp = scratch.depth.as_mut_ptr().add(i);
-            let ip = scratch.id.as_mut_ptr().add(i).cast::<__m256i>();
-            let d = _mm256_loadu_ps(dp);
-            let nearer = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(z, d), _mm256_castsi256_ps(inside));
-            _mm256_storeu_ps(dp, _mm256_blendv_ps(d, z, nearer));
-            let ids = _mm256_loadu_si256(ip);
-            _mm256_storeu_si256(ip, _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(ids), _mm256_castsi256_ps(winner), nearer)));
-        }
-        col_lo = _mm256_add_pd(col_lo, eight);
-        col_hi = _mm256_add_pd(col_hi, eight);
+        // SAFETY: i < span.end <= TILE_W * TILE_H.
+        unsafe { depth_test8(scratch, i, plane.z(col), inside, winner) };
+        col += SPAN_LANES as f64;
         i += SPAN_LANES;
+    }
+}
+
+/// [`raster_narrow`] with the eight columns of a row tested at once in AVX2 registers: the edge
+/// functions in two i64 vectors per edge, the lanes' coverage packed to one mask, then one
+/// masked [`depth_test8`]. The same integers and depth expression, so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn raster_narrow_avx2(
+    piece: &CoverageTri,
+    (r0, r1): (i64, i64),
+    (c0, c1): (i64, i64),
+    rows: (i64, i64),
+    cols: (i64, i64),
+    scratch: &mut TileScratch,
+) {
+    use std::arch::x86_64::*;
+    assert!(c0 >= cols.0 && c1 - c0 < SPAN_LANES as i64 && r0 >= rows.0 && r1 - rows.0 < TILE_H as i64);
+    // Per edge, its change from the first column at each lane: lanes 0-3 and 4-7.
+    let offsets = piece.edges.map(|e| {
+        let s = e.a * ONE_PIXEL;
+        [_mm256_setr_epi64x(0, s, 2 * s, 3 * s), _mm256_setr_epi64x(4 * s, 5 * s, 6 * s, 7 * s)]
+    });
+    let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let within = _mm256_cmpgt_epi32(_mm256_set1_epi32((c1 - c0 + 1) as i32), lanes);
+    let low_halves = _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6);
+    let winner = _mm256_set1_epi32(piece.parent as i32);
+    let minus_one = _mm256_set1_epi64x(-1);
+    for row in r0..=r1 {
+        let mut covered = [_mm256_set1_epi64x(-1); 2];
+        for (edge, offset) in piece.edges.iter().zip(&offsets) {
+            let e = _mm256_set1_epi64x(edge.at_pixel(row, c0));
+            for (c, o) in covered.iter_mut().zip(offset) {
+                *c = _mm256_and_si256(*c, _mm256_cmpgt_epi64(_mm256_add_epi64(e, *o), minus_one));
+            }
+        }
+        // 64-bit lane masks to 32-bit lanes: the low halves of lanes 0-3, then of lanes 4-7.
+        let lo = _mm256_permutevar8x32_epi32(covered[0], low_halves);
+        let hi = _mm256_permutevar8x32_epi32(covered[1], low_halves);
+        let mask = _mm256_and_si256(_mm256_blend_epi32::<0xF0>(lo, hi), within);
+        let start = (row - rows.0) as usize * TILE_W + (c0 - cols.0) as usize;
+        let plane = Plane8::new(piece.depth.a, piece.depth.row_part(row as f64));
+        // SAFETY: start < TILE_W * TILE_H (asserted bounds above).
+        unsafe { depth_test8(scratch, start, plane.z(c0 as f64), mask, winner) };
+    }
+}
+
+/// A depth plane's row, for eight consecutive columns at a time.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Plane8 {
+    a: std::arch::x86_64::__m256d,
+    row_part: std::arch::x86_64::__m256d,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Plane8 {
+    #[target_feature(enable = "avx2")]
+    fn new(a: f64, row_part: f64) -> Self {
+        use std::arch::x86_64::_mm256_set1_pd;
+        Plane8 { a: _mm256_set1_pd(a), row_part: _mm256_set1_pd(row_part) }
+    }
+
+    /// `(a * col + row_part) as f32` (Plane::at) at columns `first_col..first_col + 8`.
+    #[target_feature(enable = "avx2")]
+    fn z(&self, first_col: f64) -> std::arch::x86_64::__m256 {
+        use std::arch::x86_64::*;
+        let base = _mm256_set1_pd(first_col);
+        let cols = [_mm256_setr_pd(0.0, 1.0, 2.0, 3.0), _mm256_setr_pd(4.0, 5.0, 6.0, 7.0)];
+        let [lo, hi] = cols.map(|c| _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(self.a, _mm256_add_pd(base, c)), self.row_part)));
+        _mm256_set_m128(hi, lo)
+    }
+}
+
+/// One masked 8-pixel depth test at scratch index `i`: lanes of `mask` (all ones or zeros, per
+/// 32 bits) whose `z` is strictly nearer take `z` and `winner`; the others store back what they
+/// loaded.
+///
+/// # Safety
+/// The CPU must have AVX2, and `i < TILE_W * TILE_H` (so `i + 8 <= SCRATCH`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn depth_test8(
+    scratch: &mut TileScratch,
+    i: usize,
+    z: std::arch::x86_64::__m256,
+    mask: std::arch::x86_64::__m256i,
+    winner: std::arch::x86_64::__m256i,
+) {
+    use std::arch::x86_64::*;
+    // SAFETY: i + 8 <= SCRATCH (the caller's promise).
+    unsafe {
+        let dp = scratch.depth.as_mut_ptr().add(i);
+        let ip = scratch.id.as_mut_ptr().add(i).cast::<__m256i>();
+        let d = _mm256_loadu_ps(dp);
+        let nearer = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(z, d), _mm256_castsi256_ps(mask));
+        _mm256_storeu_ps(dp, _mm256_blendv_ps(d, z, nearer));
+        let ids = _mm256_castsi256_ps(_mm256_loadu_si256(ip));
+        _mm256_storeu_si256(ip, _mm256_castps_si256(_mm256_blendv_ps(ids, _mm256_castsi256_ps(winner), nearer)));
     }
 }

@@ -151,7 +151,7 @@ fn raster_tile_generic<const AVX2: bool>(
             continue;
         }
         let mut bounds = piece.edges.map(|e| e.row_bound(r0));
-        for row in r0..=r1 {
+        for row in r0..r1 + 1 {
             let (mut lo, mut hi) = (c0, c1);
             if !full {
                 for bound in &mut bounds {
@@ -220,11 +220,11 @@ fn raster_narrow(
     scratch: &mut TileScratch,
 ) {
     let steps = piece.edges.map(|e| e.a * ONE_PIXEL);
-    for row in r0..=r1 {
+    for row in r0..r1 + 1 {
         let mut e = piece.edges.map(|e| e.at_pixel(row, c0));
         let row_part = piece.depth.row_part(row as f64);
         let base = (row - rows.0) as usize * TILE_W;
-        for col in c0..=c1 {
+        for col in c0..c1 + 1 {
             if e[0] >= 0 && e[1] >= 0 && e[2] >= 0 {
                 let i = base + (col - cols.0) as usize;
                 let z = piece.depth.at(col as f64, row_part) as f32;
@@ -306,17 +306,17 @@ fn raster_narrow_avx2(
     let low_halves = _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6);
     let winner = _mm256_set1_epi32(piece.parent as i32);
     let minus_one = _mm256_set1_epi64x(-1);
-    for row in r0..=r1 {
-        let mut covered = [_mm256_set1_epi64x(-1); 2];
-        for (edge, offset) in piece.edges.iter().zip(&offsets) {
-            let e = _mm256_set1_epi64x(edge.at_pixel(row, c0));
-            for (c, o) in covered.iter_mut().zip(offset) {
-                *c = _mm256_and_si256(*c, _mm256_cmpgt_epi64(_mm256_add_epi64(e, *o), minus_one));
-            }
-        }
+    let at_first_col = |row: i64| [0, 1, 2].map(|k| _mm256_set1_epi64x(piece.edges[k].at_pixel(row, c0)));
+    let inside = |e: __m256i, offset: __m256i| _mm256_cmpgt_epi64(_mm256_add_epi64(e, offset), minus_one);
+    for row in r0..r1 + 1 {
+        let [e0, e1, e2] = at_first_col(row);
+        let half = |h: usize| {
+            let c = _mm256_and_si256(inside(e0, offsets[0][h]), inside(e1, offsets[1][h]));
+            _mm256_and_si256(c, inside(e2, offsets[2][h]))
+        };
         // 64-bit lane masks to 32-bit lanes: the low halves of lanes 0-3, then of lanes 4-7.
-        let lo = _mm256_permutevar8x32_epi32(covered[0], low_halves);
-        let hi = _mm256_permutevar8x32_epi32(covered[1], low_halves);
+        let lo = _mm256_permutevar8x32_epi32(half(0), low_halves);
+        let hi = _mm256_permutevar8x32_epi32(half(1), low_halves);
         let mask = _mm256_and_si256(_mm256_blend_epi32::<0xF0>(lo, hi), within);
         let start = (row - rows.0) as usize * TILE_W + (c0 - cols.0) as usize;
         let plane = Plane8::new(piece.depth.a, piece.depth.row_part(row as f64));
@@ -346,8 +346,9 @@ impl Plane8 {
     fn z(&self, first_col: f64) -> std::arch::x86_64::__m256 {
         use std::arch::x86_64::*;
         let base = _mm256_set1_pd(first_col);
-        let cols = [_mm256_setr_pd(0.0, 1.0, 2.0, 3.0), _mm256_setr_pd(4.0, 5.0, 6.0, 7.0)];
-        let [lo, hi] = cols.map(|c| _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(self.a, _mm256_add_pd(base, c)), self.row_part)));
+        let at = |c| _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(self.a, _mm256_add_pd(base, c)), self.row_part));
+        let lo = at(_mm256_setr_pd(0.0, 1.0, 2.0, 3.0));
+        let hi = at(_mm256_setr_pd(4.0, 5.0, 6.0, 7.0));
         _mm256_set_m128(hi, lo)
     }
 }

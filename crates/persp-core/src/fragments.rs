@@ -53,12 +53,19 @@ impl TriangleData {
         TriangleData { pos: Vec::new(), tri: Vec::new(), viewport: Viewport::new(res), clipped: Vec::new() }
     }
 
-    /// Replaces the contents with `mesh`'s, reusing the memory.
+    /// Replaces the contents with `mesh`'s, reusing the memory (the two big copies side by side,
+    /// on the current rayon pool).
     pub fn refill(&mut self, mesh: &ClipMesh, res: Resolution, clipped: &[ClippedPiece]) {
-        self.pos.clear();
-        self.pos.extend_from_slice(mesh.positions());
-        self.tri.clear();
-        self.tri.extend_from_slice(mesh.triangles());
+        rayon::join(
+            || {
+                self.pos.clear();
+                self.pos.extend_from_slice(mesh.positions());
+            },
+            || {
+                self.tri.clear();
+                self.tri.extend_from_slice(mesh.triangles());
+            },
+        );
         self.viewport = Viewport::new(res);
         self.clipped.clear();
         self.clipped.extend_from_slice(clipped);

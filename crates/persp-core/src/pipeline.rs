@@ -124,26 +124,15 @@ impl Workspace {
     ) -> Result<()> {
         let pool = threads::pool(threads::thread_count(opts.threads)?)?;
         pool.install(|| {
-            let t0 = std::time::Instant::now();
             let viewport = Viewport::new(res);
             self.setup_all(mesh, viewport, res, opts.cull);
-            let t1 = std::time::Instant::now();
             let grid = TileGrid::new(res.width(), res.height());
             bin_pieces(grid, &self.batches, &mut self.staged, &mut self.bins);
-            let t2 = std::time::Instant::now();
             let bins = TileBins { grid, bins: &self.bins };
             raster_and_resolve(&self.batches, &bins, out, opts.simd, stores);
-            let t3 = std::time::Instant::now();
             self.clipped.clear();
             self.clipped.extend(self.batches.iter().flat_map(|b| b.clipped.iter().copied()));
             triangles.refill(mesh, res, &self.clipped);
-            let t4 = std::time::Instant::now();
-            if std::env::var_os("PERSP_TRACE").is_some() {
-                let ms = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64() * 1e3;
-                let pieces: usize = self.batches.iter().map(|b| b.coverage.len()).sum();
-                let entries: usize = self.bins.iter().map(|b| b.len()).sum();
-                eprintln!("TRACE setup {:.2} bin {:.2} raster+resolve {:.2} refill {:.2} | pieces {pieces} entries {entries}", ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t3, t4));
-            }
         });
         Ok(())
     }

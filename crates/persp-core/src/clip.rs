@@ -100,27 +100,32 @@ impl ClipPlanes {
 
     /// Clips one triangle given by its clip-space corners.
     pub fn clip(&self, corners: &[[f32; 4]; 3]) -> Clipped {
-        let pos = corners.map(|c| c.map(f64::from));
-        // Outcodes: bit p set where a corner is outside plane p (the same test as `distance`,
-        // written out for the fast path every triangle takes).
-        let (kx, ky) = (self.planes[2][3], self.planes[4][3]);
-        let code = |&[x, y, z, w]: &[f64; 4]| -> u32 {
+        // Outcodes: bit p set where a corner is outside plane p, tested on the f32 corners, as
+        // every triangle takes this path: exact for near and far (`z < -w`, `z > w`); for the
+        // guard band, `kx * w` rounded to f32 may flag a corner a hair (2^-24 of the band) off
+        // the f64 `distance` test, which is harmless either way: a corner flagged outside goes
+        // through `clip_polygon` (which keeps it if `distance` says inside), and one that is a
+        // hair outside is still far within the fixed-point budget.
+        let (kx, ky) = (self.planes[2][3] as f32, self.planes[4][3] as f32);
+        let code = |&[x, y, z, w]: &[f32; 4]| -> u32 {
+            let (xw, yw) = (kx * w, ky * w);
             (z < -w) as u32
                 | ((z > w) as u32) << 1
-                | ((x > kx * w) as u32) << 2
-                | ((x < -(kx * w)) as u32) << 3
-                | ((y > ky * w) as u32) << 4
-                | ((y < -(ky * w)) as u32) << 5
+                | ((x > xw) as u32) << 2
+                | ((x < -xw) as u32) << 3
+                | ((y > yw) as u32) << 4
+                | ((y < -yw) as u32) << 5
         };
-        let codes = pos.map(|v| code(&v));
+        let codes = corners.map(|v| code(&v));
         if codes[0] & codes[1] & codes[2] != 0 {
             return Clipped::Outside;
         }
         let outside_mask = codes[0] | codes[1] | codes[2];
         // w > 0 at every corner is implied by near and far (w >= |z|) except for w == z == 0.
-        if outside_mask == 0 && pos.iter().all(|v| v[3] > 0.0) {
+        if outside_mask == 0 && corners.iter().all(|v| v[3] > 0.0) {
             return Clipped::Inside;
         }
+        let pos = corners.map(|c| c.map(f64::from));
         let mut poly = Polygon::new();
         for (i, &p) in pos.iter().enumerate() {
             let mut bary = [0.0; 3];

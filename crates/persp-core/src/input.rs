@@ -168,6 +168,13 @@ fn check_indices<I: VertexIndex, const K: usize>(
         });
     }
     let count = vertex_count.min(MAX_VERTICES) as u64;
+    // One branch-free pass (the largest index, negative ones wrapped to huge: it vectorizes),
+    // and the search for the culprit only if there is one: a million triangles are checked on
+    // every frame.
+    let largest = indices.as_flattened().iter().fold(0u64, |m, &i| m.max(i.to_i64() as u64));
+    if largest < count {
+        return Ok(());
+    }
     let bad = |prim: &[I; K]| prim.iter().any(|&i| i.to_i64() < 0 || i.to_i64() as u64 >= count);
     match indices.iter().position(bad) {
         None => Ok(()),
@@ -185,6 +192,10 @@ pub fn validate_positions(arg: &'static str, pos: &[[f32; 4]]) -> Result<()> {
             arg,
             msg: format!("{} vertices is more than the limit of {MAX_VERTICES}", pos.len()),
         });
+    }
+    // As for indices: one branch-free pass, then the search only if some value is not finite.
+    if pos.as_flattened().iter().fold(true, |ok, c| ok & c.is_finite()) {
+        return Ok(());
     }
     match pos.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
         Some(index) => Err(Error::NonFinite {

@@ -125,6 +125,14 @@ impl ClipPlanes {
         if outside_mask == 0 && corners.iter().all(|v| v[3] > 0.0) {
             return Clipped::Inside;
         }
+        self.clip_polygon_of(corners, outside_mask)
+    }
+
+    /// The Sutherland-Hodgman clip of a triangle against the planes in `outside_mask`: rare, and
+    /// kept out of line so that the test above stays small.
+    #[cold]
+    #[inline(never)]
+    fn clip_polygon_of(&self, corners: &[[f32; 4]; 3], outside_mask: u32) -> Clipped {
         let pos = corners.map(|c| c.map(f64::from));
         let mut poly = Polygon::new();
         for (i, &p) in pos.iter().enumerate() {

@@ -27,7 +27,7 @@
 //! whose snapped area is zero cover nothing and are dropped.
 
 use crate::binning::BATCH_TRIANGLES;
-use crate::clip::{ClipVertex, Clipped};
+use crate::clip::{ClipVertex, Clipped, Polygon};
 use crate::edge::Edge;
 use crate::fixed::{first_center_at_or_after, last_center_at_or_before, snap};
 use crate::input::{CullMode, Resolution};
@@ -187,19 +187,25 @@ impl SetupContext {
                     }
                 }
             }
-            Clipped::Polygon(poly) => {
-                let verts = poly.vertices();
-                let px = |v: &ClipVertex| self.viewport.to_pixel(v.pos[0], v.pos[1], v.pos[3]);
-                let mut depth = None;
-                for i in 1..verts.len() - 1 {
-                    let fan = [&verts[0], &verts[i], &verts[i + 1]];
-                    let pixel = fan.map(px);
-                    let Some(piece) = self.snap(pixel) else { continue };
-                    let Some(depth) = *depth.get_or_insert_with(|| self.depth_plane(parent, corners, out)) else { return };
-                    out.coverage.push(piece.with(depth, parent));
-                    out.clipped.push(ClippedPiece { parent, pixel, bary: fan.map(|v| v.bary) });
-                }
-            }
+            Clipped::Polygon(poly) => self.setup_polygon(parent, corners, poly, out),
+        }
+    }
+
+    /// The fan pieces of a clipped triangle: rare, and kept out of line so that the path every
+    /// other triangle takes stays small.
+    #[cold]
+    #[inline(never)]
+    fn setup_polygon(&self, parent: u32, corners: &[[f32; 4]; 3], poly: &Polygon, out: &mut SetupBatch) {
+        let verts = poly.vertices();
+        let px = |v: &ClipVertex| self.viewport.to_pixel(v.pos[0], v.pos[1], v.pos[3]);
+        let mut depth = None;
+        for i in 1..verts.len() - 1 {
+            let fan = [&verts[0], &verts[i], &verts[i + 1]];
+            let pixel = fan.map(px);
+            let Some(piece) = self.snap(pixel) else { continue };
+            let Some(depth) = *depth.get_or_insert_with(|| self.depth_plane(parent, corners, out)) else { return };
+            out.coverage.push(piece.with(depth, parent));
+            out.clipped.push(ClippedPiece { parent, pixel, bary: fan.map(|v| v.bary) });
         }
     }
 

@@ -25,13 +25,13 @@ from ._persp import Fragments, __version__
 from ._persp import interpolate as _interpolate
 from ._persp import rasterize as _rasterize
 from .lines import draw_wireframe, mesh_edges, rasterize_lines, rasterize_points
-from .texture import Texture, flip_v, texture
+from .texture import Texture, flip_v, texture, texture_fragments
 
 __all__ = ["Fragments", "rasterize", "interpolate", "__version__"]
 from .mesh import Camera, Material, Mesh, PerspWarning, SHADES, load_mesh, render, save  # noqa: E402
 __all__ += ["Camera", "Material", "Mesh", "PerspWarning", "SHADES", "load_mesh", "render", "save"]
 __all__ += ["rasterize_lines", "rasterize_points", "draw_wireframe", "mesh_edges"]
-__all__ += ["Texture", "texture", "flip_v"]
+__all__ += ["Texture", "texture", "texture_fragments", "flip_v"]
 
 _CULL = ("none", "back", "front")
 _MODES = ("perspective", "affine", "flat")

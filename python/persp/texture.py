@@ -16,6 +16,8 @@ Example::
     uv, uv_dx, uv_dy = persp.interpolate(uv_per_vertex, frags, tri, derivatives=True)
     tex = persp.Texture(image_uint8)                       # sRGB, mip chain built once
     rgb = persp.texture(tex, uv, uv_dx, uv_dy, filter="anisotropic")
+    # The same in one pass over the G-buffer (no uv/derivative arrays; empty pixels are 0):
+    rgb = persp.texture_fragments(tex, uv_per_vertex, frags, tri, filter="anisotropic")
 """
 
 from __future__ import annotations
@@ -27,9 +29,11 @@ import numpy as np
 
 from . import _convert
 from ._persp import Texture as _NativeTexture
+from ._persp import Fragments as _Fragments
 from ._persp import texture as _texture
+from ._persp import texture_fragments as _texture_fragments
 
-__all__ = ["Texture", "texture", "flip_v"]
+__all__ = ["Texture", "texture", "texture_fragments", "flip_v"]
 
 _FILTERS = ("nearest", "bilinear", "trilinear", "anisotropic")
 _COLOR_SPACES = ("srgb", "linear")
@@ -210,25 +214,98 @@ def texture(
         if d.shape != uv.shape:
             raise ValueError(f"{name}: expected the shape of uv {uv.shape}, got {d.shape}")
         flat.append(np.ascontiguousarray(d.reshape(-1, 2), dtype=np.float32))
+    out = _texture(
+        tex._native,
+        np.ascontiguousarray(uv.reshape(-1, 2), dtype=np.float32),
+        flat[0],
+        flat[1],
+        *_sampler(filter, wrap, border, max_anisotropy),
+        _convert.threads(threads),
+    )
+    return out.reshape(shape + (tex.channels,))
+
+
+def _sampler(filter: str, wrap: Any, border: Any, max_anisotropy: Any) -> tuple:
+    """The checked sampler arguments of the native calls: filter, wrap_u, wrap_v, border, N."""
     filter = _convert.choice(filter, "filter", _FILTERS)
     wrap_u, wrap_v = _wrap(wrap)
     if isinstance(max_anisotropy, bool) or not isinstance(max_anisotropy, numbers.Integral):
         raise TypeError(f"max_anisotropy: expected an integer from 1 to 16, got {max_anisotropy!r}")
     if not 1 <= max_anisotropy <= 16:
         raise ValueError(f"max_anisotropy: must be between 1 and 16, got {max_anisotropy}")
-    out = _texture(
-        tex._native,
-        np.ascontiguousarray(uv.reshape(-1, 2), dtype=np.float32),
-        flat[0],
-        flat[1],
-        filter,
-        wrap_u,
-        wrap_v,
-        _border(border),
-        int(max_anisotropy),
-        _convert.threads(threads),
+    return filter, wrap_u, wrap_v, _border(border), int(max_anisotropy)
+
+
+def texture_fragments(
+    tex: Union[Texture, Any],
+    uv: Any,
+    frags: Any,
+    tri: Any,
+    filter: str = "trilinear",
+    wrap: Union[str, Tuple[str, str]] = "repeat",
+    *,
+    border: Any = 0.0,
+    max_anisotropy: int = 16,
+    threads: Optional[int] = None,
+    out: Optional[np.ndarray] = None,
+) -> np.ndarray:
+    """Texture a G-buffer in one pass: per covered pixel, interpolate the per-vertex ``uv``
+    (perspective-correct) with its analytic derivatives and sample ``tex`` there.
+
+    The same values, bit for bit, as
+    ``texture(tex, *interpolate(uv, frags, tri, derivatives=True), filter, wrap)`` on covered
+    pixels, without writing and reading back the three coordinate arrays; empty pixels
+    (``tri_id == -1``) are 0 and cost nothing to sample.
+
+    Args:
+        tex: a :class:`Texture`, or an image (then a Texture is built from it each call).
+        uv: (N, 2) texture coordinates per vertex (u right, v down from the top-left).
+        frags: the result of ``persp.rasterize``.
+        tri: the (M, 3) triangles given to ``rasterize``.
+        filter, wrap, border, max_anisotropy: as in :func:`texture`.
+        threads: worker threads (default: PERSP_NUM_THREADS, else all cores).
+        out: a float32 C-contiguous (H, W, C) array to write into (every value is written), so
+            that repeated frames reuse memory; it is returned.
+
+    Returns:
+        (H, W, C) float32 linear values (C: the texture's channels), 0 where no triangle covers
+        the pixel.
+
+    Raises:
+        ValueError: shapes that do not match the fragments, non-finite coordinates, unknown
+            filter or wrap names.
+        IndexError: a triangle refers to a vertex beyond ``uv``, or ``frags.tri_id`` names a
+            triangle that does not exist.
+        TypeError: arguments of the wrong type.
+
+    The GIL is released while sampling.
+
+    >>> import numpy as np, persp
+    >>> pos = np.array([[-1, -1, 0, 1], [1, -1, 0, 1], [4, 0, 0.9, 4], [-4, 0, 0.9, 4]], np.float32)
+    >>> tri = np.array([[0, 1, 2], [0, 2, 3]])
+    >>> frags = persp.rasterize(pos, tri, (8, 8))
+    >>> uv = np.array([[0, 0], [4, 0], [4, 4], [0, 4]], np.float32)
+    >>> tex = persp.Texture(np.array([[0, 255], [255, 0]], np.uint8), color_space="linear")
+    >>> rgb = persp.texture_fragments(tex, uv, frags, tri)
+    >>> rgb.shape, float(rgb[:4].max())  # the upper half of the image is empty
+    ((8, 8, 1), 0.0)
+    >>> uvs, dx, dy = persp.interpolate(uv, frags, tri, derivatives=True)
+    >>> two_steps = persp.texture(tex, uvs, dx, dy)
+    >>> bool(np.array_equal(rgb[4:], two_steps[4:]))
+    True
+    """
+    if not isinstance(tex, Texture):
+        tex = Texture(tex)
+    if not isinstance(frags, _Fragments):
+        raise TypeError(f"frags: expected a persp.Fragments, got {type(frags).__name__}")
+    uv = _convert.float_rows(uv, "uv", 2)
+    tri = _convert.index_rows(tri, "tri", 3)
+    if out is not None and (not isinstance(out, np.ndarray) or out.dtype != np.float32):
+        got = f"dtype {out.dtype}" if isinstance(out, np.ndarray) else type(out).__name__
+        raise TypeError(f"out: expected a float32 numpy array, got {got}")
+    return _texture_fragments(
+        tex._native, uv, frags, tri, *_sampler(filter, wrap, border, max_anisotropy), _convert.threads(threads), out
     )
-    return out.reshape(shape + (tex.channels,))
 
 
 def flip_v(uv: Any) -> np.ndarray:

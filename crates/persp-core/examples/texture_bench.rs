@@ -1,6 +1,7 @@
 //! Times a textured 1920 x 1080 ground plane: rasterize, interpolate the texture coordinates
 //! with their analytic derivatives, and sample a 1024 x 1024 RGBA sRGB texture, trilinear and
-//! anisotropic (16x), on 1 and 2 threads. Wall time: best of 7 runs each (the least disturbed by
+//! anisotropic (16x), on 1 and 2 threads; then the same sampling straight from the G-buffer
+//! (`texture_fragments`, fresh and into a reused buffer). Wall time: best of 7 runs each (the least disturbed by
 //! other load); CPU time: the process's user + system time over the 7 runs divided by 7 (Linux
 //! `/proc/self/stat`, 10 ms ticks), which other processes on a shared machine do not inflate.
 //!
@@ -8,7 +9,7 @@
 
 use std::time::Instant;
 
-use persp_core::texture::{ColorSpace, Filter, Sampler, Texture, sample};
+use persp_core::texture::{ColorSpace, Filter, Sampler, Texture, sample, texture_fragments, texture_fragments_into};
 use persp_core::{Attributes, ClipMesh, InterpMode, RasterOptions, Resolution, interpolate_with_derivatives, rasterize};
 
 const RUNS: usize = 7;
@@ -60,7 +61,7 @@ fn main() -> persp_core::Result<()> {
     let pos: Vec<[f32; 4]> = corners.iter().map(|&p| project(p, aspect)).collect();
     let tri = [[0u32, 1, 2], [0, 2, 3]];
     let uv: Vec<f32> = corners.iter().flat_map(|p| [(p[0] / 4.0) as f32, (p[2] / 4.0) as f32]).collect();
-    let side = 1024;
+    let side: usize = std::env::var("SIDE").ok().and_then(|s| s.parse().ok()).unwrap_or(1024);
     let texels: Vec<u8> = (0..side * side)
         .flat_map(|i| {
             let (r, c) = (i / side, i % side);
@@ -88,6 +89,16 @@ fn main() -> persp_core::Result<()> {
             let sampler = Sampler { filter, ..Default::default() };
             let t_sample = time(|| drop(sample(&tex, &uv_px, Some((&dx, &dy)), &sampler, Some(threads)).unwrap()));
             println!("  sample {filter:?}: {}; frame {:.1} ms", ms(t_sample), t_raster.0 + t_interp.0 + t_sample.0);
+            let fused = || texture_fragments(&tex, frags.view(), &tri, uv.as_chunks::<2>().0, &sampler, Some(threads));
+            let t_fused = time(|| drop(fused().unwrap()));
+            let mut out = fused()?;
+            let t_into = time(|| texture_fragments_into(&tex, frags.view(), &tri, uv.as_chunks::<2>().0, &sampler, Some(threads), &mut out).unwrap());
+            println!(
+                "  texture_fragments {filter:?} (uv, derivatives and sampling in one pass): {}, into a reused buffer {}; frame {:.1} ms",
+                ms(t_fused),
+                ms(t_into),
+                t_raster.0 + t_into.0
+            );
         }
     }
     Ok(())

@@ -48,7 +48,18 @@ pub struct WeightGradients {
     pub dy: [f64; 3],
 }
 
+impl WeightGradients {
+    /// The derivatives `(d/dx, d/dy)` of an attribute channel whose values at the triangle's
+    /// corners are `a`: `sum_k (d weight_k) a_k` in f64, rounded once to f32.
+    #[inline(always)]
+    pub fn apply(&self, a: [f64; 3]) -> (f32, f32) {
+        let (dx, dy) = (self.dx, self.dy);
+        ((dx[0] * a[0] + dx[1] * a[1] + dx[2] * a[2]) as f32, (dy[0] * a[0] + dy[1] * a[1] + dy[2] * a[2]) as f32)
+    }
+}
+
 /// Perspective-correct weight derivatives at pixel `(row, col)` from its triangle's planes.
+#[inline]
 pub fn perspective_gradients(planes: &WeightPlanes, row: usize, col: usize) -> WeightGradients {
     let (r, c) = (row as f64, col as f64);
     let q = planes.q.map(|p| p.at(c, p.row_part(r)));
@@ -167,8 +178,7 @@ pub fn interpolate_with_derivatives<I: VertexIndex>(
                 let corners = tri[t as usize];
                 for ch in 0..c {
                     let a = corners.map(|v| attr.values[v as usize * c + ch] as f64);
-                    dx_row[col * c + ch] = (g.dx[0] * a[0] + g.dx[1] * a[1] + g.dx[2] * a[2]) as f32;
-                    dy_row[col * c + ch] = (g.dy[0] * a[0] + g.dy[1] * a[1] + g.dy[2] * a[2]) as f32;
+                    (dx_row[col * c + ch], dy_row[col * c + ch]) = g.apply(a);
                 }
             }
         });

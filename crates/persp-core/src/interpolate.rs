@@ -258,7 +258,7 @@ impl Rows<'_> {
 
 /// `out = w0 a0 + w1 a1 + w2 a2`, channel by channel.
 #[inline(always)]
-fn blend(w: [f32; 3], a0: &[f32], a1: &[f32], a2: &[f32], out: &mut [f32]) {
+pub(crate) fn blend(w: [f32; 3], a0: &[f32], a1: &[f32], a2: &[f32], out: &mut [f32]) {
     for (((o, x0), x1), x2) in out.iter_mut().zip(a0).zip(a1).zip(a2) {
         *o = w[0] * x0 + w[1] * x1 + w[2] * x2;
     }

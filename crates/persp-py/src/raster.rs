@@ -50,6 +50,22 @@ impl Fragments {
     }
 }
 
+impl Fragments {
+    /// Runs `f` on a read-only view of the G-buffer (for the operations that consume it, such as
+    /// `texture_fragments`); an error if its arrays are in use or no longer C-contiguous.
+    pub(crate) fn with_view<R>(&self, py: Python<'_>, f: impl FnOnce(FragmentsRef) -> PyResult<R>) -> PyResult<R> {
+        let borrowed = |e: numpy::BorrowError| PyValueError::new_err(format!("frags: its arrays are in use ({e})"));
+        let tri_id = self.tri_id.bind(py).try_readonly().map_err(borrowed)?;
+        let bary = self.bary.bind(py).try_readonly().map_err(borrowed)?;
+        f(FragmentsRef {
+            res: self.res,
+            tri_id: tri_id.as_slice().map_err(|_| PyValueError::new_err("frags.tri_id must stay C-contiguous"))?,
+            bary: bytemuck::cast_slice(bary.as_slice().map_err(|_| PyValueError::new_err("frags.bary must stay C-contiguous"))?),
+            triangles: &self.triangles,
+        })
+    }
+}
+
 /// Either index dtype the Python layer hands over.
 #[derive(FromPyObject)]
 pub enum Indices<'py> {

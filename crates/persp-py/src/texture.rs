@@ -1,18 +1,18 @@
-//! `Texture` and `texture`, mirroring `persp_core::texture`, and the derivatives of
+//! `Texture`, `texture` and `texture_fragments`, mirroring `persp_core::texture`, and the derivatives of
 //! `interpolate(..., derivatives=True)` that texturing needs (`persp_core::derivatives`). Array
 //! dtypes and shapes are coerced in `python/persp/texture.py`; here they are checked again for
 //! size, naming the argument.
 
 use numpy::ndarray::Array3;
-use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
-use persp_core::texture::{ColorSpace, Filter, Level, Sampler, Wrap, sample};
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
+use persp_core::texture::{ColorSpace, Filter, Level, Sampler, Wrap, sample, texture_fragments as fused, texture_fragments_into};
 use persp_core::{Attributes, FragmentsRef, InterpMode};
 use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 
 use crate::convert::rows;
 use crate::errors::to_py;
-use crate::raster::Indices;
+use crate::raster::{Fragments, Indices};
 
 /// A texture with its mip chain (linear f32 texels), built once and sampled many times.
 #[pyclass(frozen, name = "Texture", module = "persp._persp")]
@@ -101,6 +101,16 @@ impl Texture {
     }
 }
 
+/// The sampler named by the Python arguments.
+fn sampler(filter: &str, wrap_u: &str, wrap_v: &str, border: [f32; 4], max_anisotropy: u32) -> PyResult<Sampler> {
+    Ok(Sampler {
+        filter: filter.parse::<Filter>().map_err(to_py)?,
+        wrap: [wrap_u.parse::<Wrap>().map_err(to_py)?, wrap_v.parse::<Wrap>().map_err(to_py)?],
+        border,
+        max_anisotropy,
+    })
+}
+
 #[pyfunction]
 #[pyo3(signature = (tex, uv, uv_dx, uv_dy, filter, wrap_u, wrap_v, border, max_anisotropy, threads))]
 #[allow(clippy::too_many_arguments)]
@@ -117,12 +127,7 @@ fn texture<'py>(
     max_anisotropy: u32,
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let sampler = Sampler {
-        filter: filter.parse::<Filter>().map_err(to_py)?,
-        wrap: [wrap_u.parse::<Wrap>().map_err(to_py)?, wrap_v.parse::<Wrap>().map_err(to_py)?],
-        border,
-        max_anisotropy,
-    };
+    let sampler = sampler(filter, wrap_u, wrap_v, border, max_anisotropy)?;
     let coords = rows::<f32, 2>(&uv, "uv")?;
     let derivatives = match (&uv_dx, &uv_dy) {
         (Some(dx), Some(dy)) => Some((rows::<f32, 2>(dx, "uv_dx")?, rows::<f32, 2>(dy, "uv_dy")?)),
@@ -135,6 +140,67 @@ fn texture<'py>(
     Ok(numpy::ndarray::Array2::from_shape_vec((coords.len(), c), values)
         .map_err(|e| PyValueError::new_err(e.to_string()))?
         .into_pyarray(py))
+}
+
+/// `persp_core::texture::texture_fragments`: `(H, W, C)`, fresh or into `out`.
+#[pyfunction]
+#[pyo3(signature = (tex, uv, frags, tri, filter, wrap_u, wrap_v, border, max_anisotropy, threads, out))]
+#[allow(clippy::too_many_arguments)]
+fn texture_fragments<'py>(
+    py: Python<'py>,
+    tex: &Bound<'py, Texture>,
+    uv: PyReadonlyArray2<'py, f32>,
+    frags: PyRef<'py, Fragments>,
+    tri: Indices<'py>,
+    filter: &str,
+    wrap_u: &str,
+    wrap_v: &str,
+    border: [f32; 4],
+    max_anisotropy: u32,
+    threads: Option<usize>,
+    out: Option<Bound<'py, PyArray3<f32>>>,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let sampler = sampler(filter, wrap_u, wrap_v, border, max_anisotropy)?;
+    let uv = rows::<f32, 2>(&uv, "uv")?;
+    let tex = &tex.get().inner;
+    frags.with_view(py, |view| {
+        let shape = (view.res.height(), view.res.width(), tex.channels());
+        let Some(out) = out else {
+            // A fresh output, calloc'd by the core and moved into numpy without a copy.
+            let values = match &tri {
+                Indices::I32(t) => {
+                    let t = rows::<i32, 3>(t, "tri")?;
+                    py.detach(|| fused(tex, view, t, uv, &sampler, threads))
+                }
+                Indices::I64(t) => {
+                    let t = rows::<i64, 3>(t, "tri")?;
+                    py.detach(|| fused(tex, view, t, uv, &sampler, threads))
+                }
+            }
+            .map_err(to_py)?;
+            return Ok(Array3::from_shape_vec(shape, values).map_err(|e| PyValueError::new_err(e.to_string()))?.into_pyarray(py));
+        };
+        if out.shape() != [shape.0, shape.1, shape.2] {
+            return Err(PyValueError::new_err(format!("out: expected a float32 array of shape {shape:?}, got {:?}", out.shape())));
+        }
+        {
+            let writable = |e: numpy::BorrowError| PyValueError::new_err(format!("out: must be a writable array ({e})"));
+            let mut target = out.try_readwrite().map_err(writable)?;
+            let target = target.as_slice_mut().map_err(|_| PyValueError::new_err("out: expected a C-contiguous array"))?;
+            match &tri {
+                Indices::I32(t) => {
+                    let t = rows::<i32, 3>(t, "tri")?;
+                    py.detach(|| texture_fragments_into(tex, view, t, uv, &sampler, threads, target))
+                }
+                Indices::I64(t) => {
+                    let t = rows::<i64, 3>(t, "tri")?;
+                    py.detach(|| texture_fragments_into(tex, view, t, uv, &sampler, threads, target))
+                }
+            }
+            .map_err(to_py)?;
+        }
+        Ok(out)
+    })
 }
 
 /// `persp.interpolate(..., derivatives=True)`: `(values, d_dx, d_dy)`, each `(H, W, C)` (the
@@ -168,5 +234,6 @@ pub fn interpolate_with_derivatives<'py>(
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Texture>()?;
     m.add_function(wrap_pyfunction!(texture, m)?)?;
+    m.add_function(wrap_pyfunction!(texture_fragments, m)?)?;
     Ok(())
 }

@@ -12,13 +12,16 @@
 //! | derivatives | `uv` change per pixel, as [`crate::derivatives`] gives them (sign does not matter) |
 //!
 //! Submodules: [`mip`] builds the chain, [`lod`] picks levels, [`wrap`] maps texel indices,
-//! [`sample`](mod@sample) filters.
+//! [`sample`](mod@sample) filters, [`gbuffer`] samples straight from the G-buffer (coordinates and
+//! derivatives computed per covered pixel, nothing in between written out).
 
+pub mod gbuffer;
 pub mod lod;
 pub mod mip;
 pub mod sample;
 pub mod wrap;
 
+pub use gbuffer::{texture_fragments, texture_fragments_into};
 pub use sample::{Filter, Sampler, UvDerivatives, sample};
 pub use wrap::Wrap;
 

@@ -128,16 +128,11 @@ pub fn sample(
     }
     let mut out = vec![0.0f32; uv.len() * tex.channels()];
     let pool = threads::pool(threads::thread_count(threads)?)?;
-    pool.install(|| match tex.channels() {
-        1 => run::<1>(tex, sampler, uv, derivatives, &mut out),
-        2 => run::<2>(tex, sampler, uv, derivatives, &mut out),
-        3 => run::<3>(tex, sampler, uv, derivatives, &mut out),
-        _ => run::<4>(tex, sampler, uv, derivatives, &mut out),
-    });
+    pool.install(|| with_reader(tex, sampler, Points { uv, derivatives, out: &mut out }));
     Ok(out)
 }
 
-fn check_finite(arg: &'static str, v: &[[f32; 2]]) -> Result<()> {
+pub(super) fn check_finite(arg: &'static str, v: &[[f32; 2]]) -> Result<()> {
     match v.iter().position(|p| !(p[0].is_finite() && p[1].is_finite())) {
         Some(index) => Err(Error::NonFinite { arg, what: "coordinate", index, value: format!("{:?}", v[index]) }),
         None => Ok(()),
@@ -147,32 +142,35 @@ fn check_finite(arg: &'static str, v: &[[f32; 2]]) -> Result<()> {
 /// Samples per unit of parallel work.
 const CHUNK: usize = 2048;
 
-fn run<const C: usize>(
-    tex: &Texture,
-    sampler: &Sampler,
-    uv: &[[f32; 2]],
-    derivatives: Option<UvDerivatives>,
-    out: &mut [f32],
-) {
-    let reader = Reader::<C> { tex, sampler, border: std::array::from_fn(|k| sampler.border[k]) };
-    out.par_chunks_mut(CHUNK * C).enumerate().for_each(|(chunk, out)| {
-        let first = chunk * CHUNK;
-        #[cfg(target_arch = "x86_64")]
-        if crate::simd::avx2_available() {
-            // SAFETY: the CPU supports AVX2 (checked at run time just above).
-            unsafe { sample_chunk_avx2(&reader, uv, derivatives, first, out) };
-            return;
-        }
-        sample_chunk(&reader, uv, derivatives, first, out);
-    });
+/// [`sample`]'s work: one sample per coordinate, in parallel chunks.
+struct Points<'a> {
+    uv: &'a [[f32; 2]],
+    derivatives: Option<UvDerivatives<'a>>,
+    out: &'a mut [f32],
+}
+
+impl SampleJob for Points<'_> {
+    fn run<const C: usize, R: Sample<C>>(self, reader: &R) {
+        let Points { uv, derivatives, out } = self;
+        out.par_chunks_mut(CHUNK * C).enumerate().for_each(|(chunk, out)| {
+            let first = chunk * CHUNK;
+            #[cfg(target_arch = "x86_64")]
+            if crate::simd::avx2_available() {
+                // SAFETY: the CPU supports AVX2 (checked at run time just above).
+                unsafe { sample_chunk_avx2(reader, uv, derivatives, first, out) };
+                return;
+            }
+            sample_chunk(reader, uv, derivatives, first, out);
+        });
+    }
 }
 
 /// The same code built for AVX2 (rounding inline instead of a libm call, wider loads); no FMA,
 /// so the values are identical to the portable build's.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn sample_chunk_avx2<const C: usize>(
-    reader: &Reader<C>,
+fn sample_chunk_avx2<const C: usize, R: Sample<C>>(
+    reader: &R,
     uv: &[[f32; 2]],
     derivatives: Option<UvDerivatives>,
     first: usize,
@@ -182,8 +180,8 @@ fn sample_chunk_avx2<const C: usize>(
 }
 
 #[inline(always)]
-fn sample_chunk<const C: usize>(
-    reader: &Reader<C>,
+fn sample_chunk<const C: usize, R: Sample<C>>(
+    reader: &R,
     uv: &[[f32; 2]],
     derivatives: Option<UvDerivatives>,
     first: usize,
@@ -196,24 +194,123 @@ fn sample_chunk<const C: usize>(
     }
 }
 
-/// A texture and sampler for `C` channels: the per-sample code, with no allocation.
-struct Reader<'a, const C: usize> {
+/// One filtered read of a texture with `C` channels: what a sampling loop calls per pixel.
+pub(super) trait Sample<const C: usize>: Sync {
+    /// The filtered value at `uv` with derivatives `dx`, `dy` (per pixel right and down).
+    fn sample(&self, uv: [f32; 2], dx: [f32; 2], dy: [f32; 2]) -> [f32; C];
+}
+
+/// A sampling loop, run by [`with_reader`] with the reader made for the texture and sampler.
+pub(super) trait SampleJob {
+    fn run<const C: usize, R: Sample<C>>(self, reader: &R);
+}
+
+/// A sampler setting (filter or wrap mode) fixed at compile time ([`Fixed`]) or read at run time
+/// (the enum itself). The sample loop is compiled once per common sampler, so that no sample
+/// branches on a setting and the texel reads of modes without a border carry no `Option`; other
+/// samplers share one build with the settings read at run time. One body either way.
+pub(super) trait Setting<T>: Copy + Send + Sync {
+    fn get(self) -> T;
+}
+
+/// The setting number `K` of [`Filter::ALL`] or [`Wrap::ALL`].
+#[derive(Clone, Copy)]
+pub(super) struct Fixed<const K: usize>;
+
+impl<const K: usize> Setting<Filter> for Fixed<K> {
+    #[inline(always)]
+    fn get(self) -> Filter {
+        Filter::ALL[K]
+    }
+}
+
+impl<const K: usize> Setting<Wrap> for Fixed<K> {
+    #[inline(always)]
+    fn get(self) -> Wrap {
+        Wrap::ALL[K]
+    }
+}
+
+impl Setting<Filter> for Filter {
+    #[inline(always)]
+    fn get(self) -> Filter {
+        self
+    }
+}
+
+impl Setting<Wrap> for Wrap {
+    #[inline(always)]
+    fn get(self) -> Wrap {
+        self
+    }
+}
+
+impl Filter {
+    /// Every filter, in the order [`Fixed`] numbers them.
+    pub const ALL: [Filter; 4] = [Filter::Nearest, Filter::Bilinear, Filter::Trilinear, Filter::Anisotropic];
+}
+
+/// Runs `job` with the reader for `tex` and `sampler`: compiled per channel count and filter, and
+/// per wrap mode where both axes use the same one (the rest read their wrap modes at run time).
+pub(super) fn with_reader<J: SampleJob>(tex: &Texture, sampler: &Sampler, job: J) {
+    match tex.channels() {
+        1 => by_filter::<1, J>(tex, sampler, job),
+        2 => by_filter::<2, J>(tex, sampler, job),
+        3 => by_filter::<3, J>(tex, sampler, job),
+        _ => by_filter::<4, J>(tex, sampler, job),
+    }
+}
+
+fn by_filter<const C: usize, J: SampleJob>(tex: &Texture, sampler: &Sampler, job: J) {
+    match sampler.filter {
+        Filter::Nearest => by_wrap::<C, _, J>(tex, sampler, Fixed::<0>, job),
+        Filter::Bilinear => by_wrap::<C, _, J>(tex, sampler, Fixed::<1>, job),
+        Filter::Trilinear => by_wrap::<C, _, J>(tex, sampler, Fixed::<2>, job),
+        Filter::Anisotropic => by_wrap::<C, _, J>(tex, sampler, Fixed::<3>, job),
+    }
+}
+
+fn by_wrap<const C: usize, F: Setting<Filter>, J: SampleJob>(tex: &Texture, sampler: &Sampler, filter: F, job: J) {
+    fn go<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>, J: SampleJob>(
+        tex: &Texture,
+        sampler: &Sampler,
+        filter: F,
+        wrap: (U, V),
+        job: J,
+    ) {
+        let border = std::array::from_fn(|k| sampler.border[k]);
+        job.run(&Reader::<C, F, U, V> { tex, filter, wrap, max_anisotropy: sampler.max_anisotropy, border });
+    }
+    match sampler.wrap {
+        [Wrap::Repeat, Wrap::Repeat] => go::<C, F, _, _, J>(tex, sampler, filter, (Fixed::<0>, Fixed::<0>), job),
+        [Wrap::ClampToEdge, Wrap::ClampToEdge] => go::<C, F, _, _, J>(tex, sampler, filter, (Fixed::<1>, Fixed::<1>), job),
+        [Wrap::Mirror, Wrap::Mirror] => go::<C, F, _, _, J>(tex, sampler, filter, (Fixed::<2>, Fixed::<2>), job),
+        [Wrap::Border, Wrap::Border] => go::<C, F, _, _, J>(tex, sampler, filter, (Fixed::<3>, Fixed::<3>), job),
+        [u, v] => go::<C, F, Wrap, Wrap, J>(tex, sampler, filter, (u, v), job),
+    }
+}
+
+/// A texture and sampler settings for `C` channels: the per-sample code, with no allocation.
+struct Reader<'a, const C: usize, F, U, V> {
     tex: &'a Texture,
-    sampler: &'a Sampler,
+    filter: F,
+    wrap: (U, V),
+    max_anisotropy: u32,
     border: [f32; C],
 }
 
-impl<const C: usize> Reader<'_, C> {
+impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Sample<C> for Reader<'_, C, F, U, V> {
     #[inline(always)]
     fn sample(&self, uv: [f32; 2], dx: [f32; 2], dy: [f32; 2]) -> [f32; C] {
-        let (u, v) = (uv[0] as f64, uv[1] as f64);
         let (w, h) = (self.tex.width(), self.tex.height());
-        match self.sampler.filter {
+        // Whole periods off once for every level and probe (exact, `Wrap::reduce`).
+        let (u, v) = (self.wrap.0.get().reduce(uv[0] as f64), self.wrap.1.get().reduce(uv[1] as f64));
+        match self.filter.get() {
             Filter::Nearest => self.nearest(&self.tex.levels()[0], u, v),
             Filter::Bilinear => self.bilinear(&self.tex.levels()[0], u, v),
             Filter::Trilinear => self.trilinear(isotropic_lod(dx, dy, w, h), u, v),
             Filter::Anisotropic => {
-                let f = anisotropic_footprint(dx, dy, w, h, self.sampler.max_anisotropy);
+                let f = anisotropic_footprint(dx, dy, w, h, self.max_anisotropy);
                 if f.probes == 1 {
                     return self.trilinear(f.lambda, u, v);
                 }
@@ -230,7 +327,9 @@ impl<const C: usize> Reader<'_, C> {
             }
         }
     }
+}
 
+impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Reader<'_, C, F, U, V> {
     /// The texel at wrapped indices `(i, j)` of `level`, or the border color.
     #[inline(always)]
     fn texel(&self, level: &Level, i: Option<usize>, j: Option<usize>) -> [f32; C] {
@@ -243,19 +342,20 @@ impl<const C: usize> Reader<'_, C> {
         }
     }
 
+    /// Nearest texel to `(u, v)`, coordinates already [`Wrap::reduce`]d (as below).
     #[inline(always)]
     fn nearest(&self, level: &Level, u: f64, v: f64) -> [f32; C] {
-        let [wu, wv] = self.sampler.wrap;
-        let i = wu.index((wu.reduce(u) * level.width as f64).floor() as i64, level.width);
-        let j = wv.index((wv.reduce(v) * level.height as f64).floor() as i64, level.height);
+        let (wu, wv) = (self.wrap.0.get(), self.wrap.1.get());
+        let i = wu.index((u * level.width as f64).floor() as i64, level.width);
+        let j = wv.index((v * level.height as f64).floor() as i64, level.height);
         self.texel(level, i, j)
     }
 
     #[inline(always)]
     fn bilinear(&self, level: &Level, u: f64, v: f64) -> [f32; C] {
-        let [wu, wv] = self.sampler.wrap;
-        let x = wu.reduce(u) * level.width as f64 - 0.5;
-        let y = wv.reduce(v) * level.height as f64 - 0.5;
+        let (wu, wv) = (self.wrap.0.get(), self.wrap.1.get());
+        let x = u * level.width as f64 - 0.5;
+        let y = v * level.height as f64 - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
         let (a, b) = ((x - x0) as f32, (y - y0) as f32);
         let (i, j) = (x0 as i64, y0 as i64);
@@ -291,6 +391,27 @@ impl<const C: usize> Reader<'_, C> {
 mod tests {
     use super::*;
 
+    /// Both builds of [`sample_chunk`] on the same points.
+    struct Both<'a> {
+        uv: &'a [[f32; 2]],
+        dx: &'a [[f32; 2]],
+        dy: &'a [[f32; 2]],
+        out: [&'a mut [f32]; 2],
+    }
+
+    impl SampleJob for Both<'_> {
+        fn run<const C: usize, R: Sample<C>>(self, reader: &R) {
+            let [a, b] = self.out;
+            let derivatives = Some((self.dx, self.dy));
+            sample_chunk(reader, self.uv, derivatives, 0, a);
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the caller checked that the CPU has AVX2.
+            unsafe {
+                sample_chunk_avx2(reader, self.uv, derivatives, 0, b)
+            };
+        }
+    }
+
     /// The AVX2 build must give the same bits as the portable one (no FMA contraction).
     #[test]
     #[cfg(target_arch = "x86_64")]
@@ -313,11 +434,8 @@ mod tests {
         for filter in [Filter::Nearest, Filter::Bilinear, Filter::Trilinear, Filter::Anisotropic] {
             for wrap in [Wrap::Repeat, Wrap::ClampToEdge, Wrap::Mirror, Wrap::Border] {
                 let sampler = Sampler { filter, wrap: [wrap, Wrap::Mirror], border: [0.5; 4], ..Default::default() };
-                let reader = Reader::<3> { tex: &tex, sampler: &sampler, border: [0.5; 3] };
                 let (mut a, mut b) = (vec![0.0f32; n * 3], vec![0.0f32; n * 3]);
-                sample_chunk(&reader, &uv, Some((&dx, &dy)), 0, &mut a);
-                // SAFETY: checked above that the CPU has AVX2.
-                unsafe { sample_chunk_avx2(&reader, &uv, Some((&dx, &dy)), 0, &mut b) };
+                with_reader(&tex, &sampler, Both { uv: &uv, dx: &dx, dy: &dy, out: [&mut a, &mut b] });
                 assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{filter:?} {wrap:?}");
             }
         }

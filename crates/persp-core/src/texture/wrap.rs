@@ -34,6 +34,9 @@ impl std::str::FromStr for Wrap {
 }
 
 impl Wrap {
+    /// Every mode, in the order the sampler's compile-time settings number them.
+    pub const ALL: [Wrap; 4] = [Wrap::Repeat, Wrap::ClampToEdge, Wrap::Mirror, Wrap::Border];
+
     /// The texel that index `i` reads on a side of `n` texels, or `None` for the border color.
     ///
     /// ```

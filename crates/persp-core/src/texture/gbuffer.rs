@@ -1,0 +1,241 @@
+//! **Texturing straight from the G-buffer**: per covered pixel, the texture coordinates and their
+//! analytic derivatives are computed on the spot from the fragments and the per-vertex `uv`, and
+//! the texture is sampled there. No coordinate or derivative arrays are written and read back,
+//! and an empty pixel costs one store of zeros.
+//!
+//! On covered pixels the result is bit for bit that of [`interpolate_with_derivatives`] (mode
+//! `Perspective`) followed by [`sample`](super::sample()): the same functions compute the values
+//! ([`crate::interpolate`]'s blend of the G-buffer weights), the derivatives
+//! ([`weight_gradients`]) and the filtered read. Empty pixels are 0 in every channel (the two-step
+//! path samples the texture at `uv = 0` there).
+//!
+//! [`interpolate_with_derivatives`]: crate::interpolate_with_derivatives
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
+use super::sample::{Sample, SampleJob, check_finite, with_reader};
+use super::{Sampler, Texture};
+use crate::derivatives::weight_gradients;
+use crate::error::{Error, Result};
+use crate::fragments::FragmentsRef;
+use crate::input::{VertexIndex, validate_indices_cow};
+use crate::interpolate::{InterpMode, blend};
+use crate::store::{self, Stores};
+use crate::threads;
+
+/// Samples `tex` at every pixel of `frags` (module doc): `uv` holds the texture coordinates of
+/// each vertex of `tri` (the triangles given to rasterize), interpolated perspective-correct.
+/// Returns `(H, W, C)` linear values, row-major (`C = tex.channels()`), 0 on empty pixels.
+///
+/// ```
+/// use persp_core::texture::{ColorSpace, Sampler, Texture, texture_fragments};
+/// use persp_core::*;
+/// // A plane receding from the camera over the lower half of the image, uv from 0 to 4.
+/// let pos = [[-1.0, -1.0, 0.0, 1.0], [1.0, -1.0, 0.0, 1.0], [4.0, 0.0, 0.9, 4.0], [-4.0, 0.0, 0.9, 4.0]];
+/// let tri = [[0u32, 1, 2], [0, 2, 3]];
+/// let frags = rasterize(&ClipMesh::new(&pos, &tri)?, Resolution::new(8, 8)?, &RasterOptions::default())?;
+/// let uv = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]];
+/// let tex = Texture::from_u8(&[0, 255, 255, 0], 2, 2, 1, ColorSpace::Linear)?; // a 2 x 2 checker
+/// let out = texture_fragments(&tex, frags.view(), &tri, &uv, &Sampler::default(), None)?;
+/// assert_eq!(out.len(), 64);
+/// assert!(out[..32].iter().all(|&v| v == 0.0)); // the upper half is empty
+/// assert!(out[32..].iter().all(|&v| v > 0.0 && v < 1.0)); // the checker, filtered
+/// # Ok::<(), persp_core::Error>(())
+/// ```
+pub fn texture_fragments<I: VertexIndex>(
+    tex: &Texture,
+    frags: FragmentsRef,
+    tri: &[[I; 3]],
+    uv: &[[f32; 2]],
+    sampler: &Sampler,
+    threads: Option<usize>,
+) -> Result<Vec<f32>> {
+    let n = frags.res.pixels() * tex.channels();
+    Vec::<f32>::new()
+        .try_reserve_exact(n)
+        .map_err(|_| Error::OutOfMemory { arg: "out", bytes: n as u128 * 4 })?;
+    // Zeroed pages come lazily from the allocator (calloc); ordinary stores suit them (`store`).
+    let mut out = vec![0.0f32; n];
+    run(tex, frags, tri, uv, sampler, threads, &mut out, Stores::Cached)?;
+    Ok(out)
+}
+
+/// [`texture_fragments`] into an existing `(H, W, C)` buffer (every value is written), so that
+/// repeated frames reuse its memory; written with streaming stores, as `interpolate_into`.
+pub fn texture_fragments_into<I: VertexIndex>(
+    tex: &Texture,
+    frags: FragmentsRef,
+    tri: &[[I; 3]],
+    uv: &[[f32; 2]],
+    sampler: &Sampler,
+    threads: Option<usize>,
+    out: &mut [f32],
+) -> Result<()> {
+    run(tex, frags, tri, uv, sampler, threads, out, Stores::Streaming)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run<I: VertexIndex>(
+    tex: &Texture,
+    frags: FragmentsRef,
+    tri: &[[I; 3]],
+    uv: &[[f32; 2]],
+    sampler: &Sampler,
+    threads: Option<usize>,
+    out: &mut [f32],
+    stores: Stores,
+) -> Result<()> {
+    sampler.check()?;
+    check_finite("uv", uv)?;
+    // Indices beyond `uv`'s rows: `uv` is what is short (the same `tri` was rasterized).
+    let tri = validate_indices_cow("uv", "triangle", tri, uv.len())?;
+    let triangles = frags.triangles.count();
+    if tri.len() != triangles {
+        return Err(Error::Shape {
+            arg: "tri",
+            expected: format!("the {triangles} triangles that were rasterized"),
+            got: format!("{} triangles", tri.len()),
+        });
+    }
+    let (height, width, c) = (frags.res.height(), frags.res.width(), tex.channels());
+    if out.len() != frags.res.pixels() * c {
+        return Err(Error::Shape {
+            arg: "out",
+            expected: format!("({height}, {width}, {c}) values"),
+            got: format!("{} values", out.len()),
+        });
+    }
+    let faults = Faults { bad_id: AtomicUsize::new(usize::MAX), non_finite: AtomicUsize::new(usize::MAX) };
+    let pool = threads::pool(threads::thread_count(threads)?)?;
+    pool.install(|| with_reader(tex, sampler, Pixels { frags, tri: &tri, uv, out, stores, faults: &faults }));
+    if let p @ 0..usize::MAX = faults.bad_id.into_inner() {
+        return Err(Error::IndexOutOfRange {
+            arg: "frags.tri_id",
+            what: "pixel",
+            element: p,
+            target: "triangle",
+            index: frags.tri_id[p] as i64,
+            count: triangles,
+        });
+    }
+    match faults.non_finite.into_inner() {
+        usize::MAX => Ok(()),
+        p => Err(Error::NonFinite {
+            arg: "uv",
+            what: "the interpolated value or derivative at pixel",
+            index: p,
+            value: format!("row {}, col {}", p / width, p % width),
+        }),
+    }
+}
+
+/// The first pixel (in image order) of each kind of bad input, found while sampling.
+struct Faults {
+    /// A tri_id that names no triangle.
+    bad_id: AtomicUsize,
+    /// Texture coordinates or derivatives that overflowed (from huge per-vertex values).
+    non_finite: AtomicUsize,
+}
+
+/// [`run`]'s work: every image row, in parallel.
+struct Pixels<'a> {
+    frags: FragmentsRef<'a>,
+    tri: &'a [[u32; 3]],
+    uv: &'a [[f32; 2]],
+    out: &'a mut [f32],
+    stores: Stores,
+    faults: &'a Faults,
+}
+
+impl SampleJob for Pixels<'_> {
+    fn run<const C: usize, R: Sample<C>>(self, reader: &R) {
+        let Pixels { frags, tri, uv, out, stores, faults } = self;
+        let rows = Rows { frags, tri, uv, faults };
+        let width = frags.res.width();
+        match stores {
+            Stores::Cached => out.par_chunks_mut(width * C).enumerate().for_each(|(row, dst)| rows.fill(reader, row, dst)),
+            Stores::Streaming => {
+                out.par_chunks_mut(width * C).enumerate().for_each_init(
+                    || vec![0.0f32; width * C],
+                    |stage, (row, dst)| {
+                        rows.fill(reader, row, stage);
+                        stores.copy(dst, stage);
+                    },
+                );
+                store::fence();
+            }
+        }
+    }
+}
+
+/// What every output row is computed from.
+#[derive(Clone, Copy)]
+struct Rows<'a> {
+    frags: FragmentsRef<'a>,
+    tri: &'a [[u32; 3]],
+    uv: &'a [[f32; 2]],
+    faults: &'a Faults,
+}
+
+impl Rows<'_> {
+    /// Writes image row `row` (`width * C` values) into `dst`.
+    fn fill<const C: usize, R: Sample<C>>(&self, reader: &R, row: usize, dst: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::avx2_available() {
+            // SAFETY: the CPU supports AVX2 (checked at run time just above).
+            return unsafe { self.fill_avx2(reader, row, dst) };
+        }
+        self.fill_row(reader, row, dst)
+    }
+
+    /// The same code compiled for AVX2 (no FMA, so the same bytes).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn fill_avx2<const C: usize, R: Sample<C>>(&self, reader: &R, row: usize, dst: &mut [f32]) {
+        self.fill_row(reader, row, dst)
+    }
+
+    #[inline(always)]
+    fn fill_row<const C: usize, R: Sample<C>>(&self, reader: &R, row: usize, dst: &mut [f32]) {
+        let Rows { frags, tri, uv, faults } = *self;
+        let width = frags.res.width();
+        let ids = &frags.tri_id[row * width..][..width];
+        let bary = &frags.bary[row * width..][..width];
+        let mut non_finite = None;
+        // Runs of pixels of one triangle share its corners and weight planes.
+        let mut start = 0;
+        while start < width {
+            let t = ids[start];
+            let end = start + ids[start..].iter().position(|&v| v != t).unwrap_or(width - start);
+            let (cols, texels) = (start..end, &mut dst[start * C..end * C]);
+            start = end;
+            if t < 0 || t as usize >= tri.len() {
+                texels.fill(0.0);
+                if t != -1 {
+                    faults.bad_id.fetch_min(row * width + cols.start, Ordering::Relaxed);
+                }
+                continue;
+            }
+            let corners = tri[t as usize].map(|v| uv[v as usize]);
+            let (us, vs) = (corners.map(|c| c[0] as f64), corners.map(|c| c[1] as f64));
+            let planes = frags.triangles.planes_of(t as u32);
+            for (col, texel) in cols.zip(texels.chunks_exact_mut(C)) {
+                let mut at = [0.0f32; 2];
+                blend(bary[col], &corners[0], &corners[1], &corners[2], &mut at);
+                let g = weight_gradients(frags.triangles, planes.as_ref(), t as u32, row, col, InterpMode::Perspective);
+                let ((ux, uy), (vx, vy)) = (g.apply(us), g.apply(vs));
+                if ![at[0], at[1], ux, uy, vx, vy].iter().all(|v| v.is_finite()) {
+                    non_finite = non_finite.or(Some(row * width + col));
+                    texel.fill(0.0);
+                    continue;
+                }
+                texel.copy_from_slice(&reader.sample(at, [ux, vx], [uy, vy]));
+            }
+        }
+        if let Some(p) = non_finite {
+            faults.non_finite.fetch_min(p, Ordering::Relaxed);
+        }
+    }
+}

@@ -15,7 +15,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
-use super::sample::{Sample, SampleJob, check_finite, with_reader};
+use super::sample::{BATCH, Sample, SampleJob, check_finite, with_reader};
 use super::{Sampler, Texture};
 use crate::derivatives::weight_gradients;
 use crate::error::{Error, Result};
@@ -221,17 +221,23 @@ impl Rows<'_> {
             let corners = tri[t as usize].map(|v| uv[v as usize]);
             let (us, vs) = (corners.map(|c| c[0] as f64), corners.map(|c| c[1] as f64));
             let planes = frags.triangles.planes_of(t as u32);
-            for (col, texel) in cols.zip(texels.chunks_exact_mut(C)) {
-                let mut at = [0.0f32; 2];
-                blend(bary[col], &corners[0], &corners[1], &corners[2], &mut at);
-                let g = weight_gradients(frags.triangles, planes.as_ref(), t as u32, row, col, InterpMode::Perspective);
-                let ((ux, uy), (vx, vy)) = (g.apply(us), g.apply(vs));
-                if ![at[0], at[1], ux, uy, vx, vy].iter().all(|v| v.is_finite()) {
-                    non_finite = non_finite.or(Some(row * width + col));
-                    texel.fill(0.0);
-                    continue;
+            // Batch by batch: coordinates and derivatives first, then the texture reads.
+            for (cols, texels) in cols.step_by(BATCH).map(|c| c..(c + BATCH).min(end)).zip(texels.chunks_mut(BATCH * C)) {
+                let (mut at, mut dx, mut dy) = ([[0.0f32; 2]; BATCH], [[0.0f32; 2]; BATCH], [[0.0f32; 2]; BATCH]);
+                let n = cols.len();
+                for (k, col) in cols.clone().enumerate() {
+                    blend(bary[col], &corners[0], &corners[1], &corners[2], &mut at[k]);
+                    let g = weight_gradients(frags.triangles, planes.as_ref(), t as u32, row, col, InterpMode::Perspective);
+                    let ((ux, uy), (vx, vy)) = (g.apply(us), g.apply(vs));
+                    (dx[k], dy[k]) = ([ux, vx], [uy, vy]);
                 }
-                texel.copy_from_slice(&reader.sample(at, [ux, vx], [uy, vy]));
+                reader.sample_batch(&at[..n], Some((&dx[..n], &dy[..n])), texels);
+                // Overflowed values (from huge per-vertex ones) were sampled harmlessly; they
+                // make the call an error.
+                let bad = (0..n).find(|&k| ![at[k], dx[k], dy[k]].as_flattened().iter().all(|v| v.is_finite()));
+                if let Some(k) = bad {
+                    non_finite = non_finite.or(Some(row * width + cols.start + k));
+                }
             }
         }
         if let Some(p) = non_finite {

@@ -24,7 +24,7 @@
 
 use rayon::prelude::*;
 
-use super::lod::{anisotropic_footprint, isotropic_lod};
+use super::lod::{Footprint, Lod, anisotropic_footprint, isotropic_lod};
 use super::{Level, Texture, Wrap};
 use crate::error::{Error, Result};
 use crate::threads;
@@ -179,6 +179,7 @@ fn sample_chunk_avx2<const C: usize, R: Sample<C>>(
     sample_chunk(reader, uv, derivatives, first, out);
 }
 
+/// Samples `uv[first..]` into `out` (as many samples as it holds), batch by batch.
 #[inline(always)]
 fn sample_chunk<const C: usize, R: Sample<C>>(
     reader: &R,
@@ -187,17 +188,24 @@ fn sample_chunk<const C: usize, R: Sample<C>>(
     first: usize,
     out: &mut [f32],
 ) {
-    for (n, texel) in out.chunks_exact_mut(C).enumerate() {
-        let p = first + n;
-        let (dx, dy) = derivatives.map_or(([0.0; 2], [0.0; 2]), |(dx, dy)| (dx[p], dy[p]));
-        texel.copy_from_slice(&reader.sample(uv[p], dx, dy));
+    for (n, out) in out.chunks_mut(BATCH * C).enumerate() {
+        let points = first + n * BATCH..first + n * BATCH + out.len() / C;
+        let derivatives = derivatives.map(|(dx, dy)| (&dx[points.clone()], &dy[points.clone()]));
+        reader.sample_batch(&uv[points], derivatives, out);
     }
 }
 
-/// One filtered read of a texture with `C` channels: what a sampling loop calls per pixel.
+/// Samples per batch. A batch's footprints (levels of detail) are computed first, in a loop of
+/// independent iterations that the CPU overlaps, then its texels are read: per sample, the
+/// division and logarithm of the level of detail would otherwise sit on one long chain of
+/// dependent operations with the texel reads.
+pub(super) const BATCH: usize = 32;
+
+/// Filtered reads of a texture with `C` channels: what a sampling loop calls.
 pub(super) trait Sample<const C: usize>: Sync {
-    /// The filtered value at `uv` with derivatives `dx`, `dy` (per pixel right and down).
-    fn sample(&self, uv: [f32; 2], dx: [f32; 2], dy: [f32; 2]) -> [f32; C];
+    /// The filtered values at `uv[i]` with derivatives `(dx[i], dy[i])` (per pixel right and
+    /// down; `None`: zero) into `out[i * C..][..C]`, for at most [`BATCH`] samples.
+    fn sample_batch(&self, uv: &[[f32; 2]], derivatives: Option<UvDerivatives>, out: &mut [f32]);
 }
 
 /// A sampling loop, run by [`with_reader`] with the reader made for the texture and sampler.
@@ -301,24 +309,53 @@ struct Reader<'a, const C: usize, F, U, V> {
 
 impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Sample<C> for Reader<'_, C, F, U, V> {
     #[inline(always)]
-    fn sample(&self, uv: [f32; 2], dx: [f32; 2], dy: [f32; 2]) -> [f32; C] {
+    fn sample_batch(&self, uv: &[[f32; 2]], derivatives: Option<UvDerivatives>, out: &mut [f32]) {
+        let n = uv.len();
+        let mut footprints = [NO_FOOTPRINT; BATCH];
+        if let Some((dx, dy)) = derivatives {
+            for ((f, dx), dy) in footprints[..n].iter_mut().zip(dx).zip(dy) {
+                *f = self.footprint(*dx, *dy);
+            }
+        }
+        for ((texel, uv), f) in out.chunks_exact_mut(C).zip(uv).zip(&footprints) {
+            texel.copy_from_slice(&self.filtered(*uv, f));
+        }
+    }
+}
+
+/// The footprint of a sample without derivatives: level 0.
+const NO_FOOTPRINT: Footprint = Footprint { lod: Lod::ZERO_FOOTPRINT, probes: 1, major: [0.0; 2] };
+
+impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Reader<'_, C, F, U, V> {
+    /// What the filter needs of the derivatives.
+    #[inline(always)]
+    fn footprint(&self, dx: [f32; 2], dy: [f32; 2]) -> Footprint {
         let (w, h) = (self.tex.width(), self.tex.height());
+        match self.filter.get() {
+            Filter::Nearest | Filter::Bilinear => NO_FOOTPRINT,
+            Filter::Trilinear => Footprint { lod: isotropic_lod(dx, dy, w, h), ..NO_FOOTPRINT },
+            Filter::Anisotropic => anisotropic_footprint(dx, dy, w, h, self.max_anisotropy),
+        }
+    }
+
+    /// The filtered value at `uv` for the footprint `f`.
+    #[inline(always)]
+    fn filtered(&self, uv: [f32; 2], f: &Footprint) -> [f32; C] {
         // Whole periods off once for every level and probe (exact, `Wrap::reduce`).
         let (u, v) = (self.wrap.0.get().reduce(uv[0] as f64), self.wrap.1.get().reduce(uv[1] as f64));
         match self.filter.get() {
             Filter::Nearest => self.nearest(&self.tex.levels()[0], u, v),
             Filter::Bilinear => self.bilinear(&self.tex.levels()[0], u, v),
-            Filter::Trilinear => self.trilinear(isotropic_lod(dx, dy, w, h), u, v),
+            Filter::Trilinear => self.trilinear(f.lod, u, v),
             Filter::Anisotropic => {
-                let f = anisotropic_footprint(dx, dy, w, h, self.max_anisotropy);
                 if f.probes == 1 {
-                    return self.trilinear(f.lambda, u, v);
+                    return self.trilinear(f.lod, u, v);
                 }
                 let n = f.probes as f64;
                 let mut sum = [0.0f32; C];
                 for i in 1..=f.probes {
                     let t = i as f64 / (n + 1.0) - 0.5;
-                    let probe = self.trilinear(f.lambda, u + t * f.major[0], v + t * f.major[1]);
+                    let probe = self.trilinear(f.lod, u + t * f.major[0], v + t * f.major[1]);
                     for (s, p) in sum.iter_mut().zip(probe) {
                         *s += p;
                     }
@@ -327,9 +364,7 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Sam
             }
         }
     }
-}
 
-impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Reader<'_, C, F, U, V> {
     /// The texel at wrapped indices `(i, j)` of `level`, or the border color.
     #[inline(always)]
     fn texel(&self, level: &Level, i: Option<usize>, j: Option<usize>) -> [f32; C] {
@@ -359,8 +394,9 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
         let (x0, y0) = (x.floor(), y.floor());
         let (a, b) = ((x - x0) as f32, (y - y0) as f32);
         let (i, j) = (x0 as i64, y0 as i64);
-        let (i0, i1) = (wu.index(i, level.width), wu.index(i + 1, level.width));
-        let (j0, j1) = (wv.index(j, level.height), wv.index(j + 1, level.height));
+        // Saturating: a huge coordinate saturates the cast to i64::MAX.
+        let (i0, i1) = (wu.index(i, level.width), wu.index(i.saturating_add(1), level.width));
+        let (j0, j1) = (wv.index(j, level.height), wv.index(j.saturating_add(1), level.height));
         let (t00, t10) = (self.texel(level, i0, j0), self.texel(level, i1, j0));
         let (t01, t11) = (self.texel(level, i0, j1), self.texel(level, i1, j1));
         std::array::from_fn(|k| {
@@ -368,17 +404,18 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
         })
     }
 
+    /// Levels `floor(lambda)` and `floor(lambda) + 1` blended by `frac(lambda)`; level 0 for
+    /// `lambda <= 0` (magnification) or NaN, the last level `q` for `lambda >= q`.
     #[inline(always)]
-    fn trilinear(&self, lambda: f64, u: f64, v: f64) -> [f32; C] {
+    fn trilinear(&self, lod: Lod, u: f64, v: f64) -> [f32; C] {
         let levels = self.tex.levels();
-        if lambda.is_nan() || lambda <= 0.0 {
+        if lod.level < 0 || (lod.level == 0 && lod.frac == 0.0) || lod.frac.is_nan() {
             return self.bilinear(&levels[0], u, v);
         }
         let q = levels.len() - 1;
-        let lambda = lambda.min(q as f64);
-        let d1 = lambda.floor() as usize;
-        let f = (lambda - d1 as f64) as f32;
+        let d1 = (lod.level as usize).min(q);
         let t1 = self.bilinear(&levels[d1], u, v);
+        let f = lod.frac as f32;
         if d1 == q || f == 0.0 {
             return t1;
         }

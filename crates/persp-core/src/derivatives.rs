@@ -98,6 +98,7 @@ pub fn affine_gradients(triangles: &TriangleData, planes: &WeightPlanes, t: u32,
 
 /// The weight derivatives of pixel `(row, col)`, covered by triangle `t` whose weight planes are
 /// `planes` (`TriangleData::planes_of`; `None` for an edge-on triangle, which covers nothing).
+#[inline]
 pub fn weight_gradients(
     triangles: &TriangleData,
     planes: Option<&WeightPlanes>,

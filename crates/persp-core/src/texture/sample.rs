@@ -24,9 +24,10 @@
 
 use rayon::prelude::*;
 
-use super::lod::{Footprint, Lod, anisotropic_footprint, isotropic_lod};
+use super::lod::{Lod, anisotropic_footprint, isotropic_lod};
 use super::{Level, Texture, Wrap};
 use crate::error::{Error, Result};
+use crate::limits::MAX_SIDE;
 use crate::threads;
 
 /// How a texture is filtered (module doc).
@@ -287,7 +288,11 @@ fn by_wrap<const C: usize, F: Setting<Filter>, J: SampleJob>(tex: &Texture, samp
         job: J,
     ) {
         let border = std::array::from_fn(|k| sampler.border[k]);
-        job.run(&Reader::<C, F, U, V> { tex, filter, wrap, max_anisotropy: sampler.max_anisotropy, border });
+        let mut sizes = [[0.0; 2]; MAX_LEVELS];
+        for (size, level) in sizes.iter_mut().zip(tex.levels()) {
+            *size = [level.width as f64, level.height as f64];
+        }
+        job.run(&Reader::<C, F, U, V> { tex, sizes, filter, wrap, max_anisotropy: sampler.max_anisotropy, border });
     }
     match sampler.wrap {
         [Wrap::Repeat, Wrap::Repeat] => go::<C, F, _, _, J>(tex, sampler, filter, (Fixed::<0>, Fixed::<0>), job),
@@ -298,9 +303,27 @@ fn by_wrap<const C: usize, F: Setting<Filter>, J: SampleJob>(tex: &Texture, samp
     }
 }
 
+/// The most levels a texture has (a side of `MAX_SIDE` texels halved down to 1).
+const MAX_LEVELS: usize = MAX_SIDE.ilog2() as usize + 1;
+
+/// `floor(x)` as an integer, and `x - floor(x)`. `x` is clamped to `+-2^52` first (NaN to
+/// `-2^52`), so that the cast needs no saturation checks: only coordinates that no wrap mode
+/// brought near the texture (clamp or border modes, far anisotropic probes) get there, and they
+/// read the same edge or border texels either way.
+#[inline(always)]
+fn floor_split(x: f64) -> (i64, f64) {
+    const LIMIT: f64 = (1u64 << 52) as f64;
+    let x = x.max(-LIMIT).min(LIMIT);
+    let whole = x.floor();
+    // SAFETY: `whole` is an integer in [-2^52, 2^52], which i64 holds exactly.
+    (unsafe { whole.to_int_unchecked::<i64>() }, x - whole)
+}
+
 /// A texture and sampler settings for `C` channels: the per-sample code, with no allocation.
 struct Reader<'a, const C: usize, F, U, V> {
     tex: &'a Texture,
+    /// `[width, height]` of each level as f64 (converting per sample costs several instructions).
+    sizes: [[f64; 2]; MAX_LEVELS],
     filter: F,
     wrap: (U, V),
     max_anisotropy: u32,
@@ -310,57 +333,74 @@ struct Reader<'a, const C: usize, F, U, V> {
 impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Sample<C> for Reader<'_, C, F, U, V> {
     #[inline(always)]
     fn sample_batch(&self, uv: &[[f32; 2]], derivatives: Option<UvDerivatives>, out: &mut [f32]) {
-        let n = uv.len();
-        let mut footprints = [NO_FOOTPRINT; BATCH];
+        let (n, w, h) = (uv.len(), self.tex.width(), self.tex.height());
+        // Plain arrays of small values: a struct per sample here costs store-forwarding stalls.
+        let mut lods = [Blend::LEVEL_0; BATCH];
+        let mut axes = [(1u32, [0.0f64; 2]); BATCH]; // anisotropic probes and major axis
         if let Some((dx, dy)) = derivatives {
-            for ((f, dx), dy) in footprints[..n].iter_mut().zip(dx).zip(dy) {
-                *f = self.footprint(*dx, *dy);
+            match self.filter.get() {
+                Filter::Nearest | Filter::Bilinear => {}
+                Filter::Trilinear => {
+                    for ((lod, dx), dy) in lods[..n].iter_mut().zip(dx).zip(dy) {
+                        *lod = Blend::of(isotropic_lod(*dx, *dy, w, h));
+                    }
+                }
+                Filter::Anisotropic => {
+                    for (((lod, axis), dx), dy) in lods[..n].iter_mut().zip(&mut axes).zip(dx).zip(dy) {
+                        let f = anisotropic_footprint(*dx, *dy, w, h, self.max_anisotropy);
+                        (*lod, *axis) = (Blend::of(f.lod), (f.probes, f.major));
+                    }
+                }
             }
         }
-        for ((texel, uv), f) in out.chunks_exact_mut(C).zip(uv).zip(&footprints) {
-            texel.copy_from_slice(&self.filtered(*uv, f));
+        for (((texel, uv), lod), axis) in out.chunks_exact_mut(C).zip(uv).zip(lods).zip(axes) {
+            texel.copy_from_slice(&self.filtered(*uv, lod, axis));
         }
     }
 }
 
-/// The footprint of a sample without derivatives: level 0.
-const NO_FOOTPRINT: Footprint = Footprint { lod: Lod::ZERO_FOOTPRINT, probes: 1, major: [0.0; 2] };
+/// A level of detail as the blend uses it: `floor(lambda)` and `frac(lambda)` rounded to f32.
+#[derive(Clone, Copy)]
+struct Blend {
+    level: i32,
+    frac: f32,
+}
+
+impl Blend {
+    /// Level 0 without blending (magnification, or no derivatives).
+    const LEVEL_0: Blend = Blend { level: i32::MIN, frac: 0.0 };
+
+    #[inline(always)]
+    fn of(lod: Lod) -> Blend {
+        Blend { level: lod.level, frac: lod.frac as f32 }
+    }
+}
 
 impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Reader<'_, C, F, U, V> {
-    /// What the filter needs of the derivatives.
+    /// The filtered value at `uv` for the level of detail `lod` and, for the anisotropic filter,
+    /// `(probes, major axis)`.
     #[inline(always)]
-    fn footprint(&self, dx: [f32; 2], dy: [f32; 2]) -> Footprint {
-        let (w, h) = (self.tex.width(), self.tex.height());
-        match self.filter.get() {
-            Filter::Nearest | Filter::Bilinear => NO_FOOTPRINT,
-            Filter::Trilinear => Footprint { lod: isotropic_lod(dx, dy, w, h), ..NO_FOOTPRINT },
-            Filter::Anisotropic => anisotropic_footprint(dx, dy, w, h, self.max_anisotropy),
-        }
-    }
-
-    /// The filtered value at `uv` for the footprint `f`.
-    #[inline(always)]
-    fn filtered(&self, uv: [f32; 2], f: &Footprint) -> [f32; C] {
+    fn filtered(&self, uv: [f32; 2], lod: Blend, (probes, major): (u32, [f64; 2])) -> [f32; C] {
         // Whole periods off once for every level and probe (exact, `Wrap::reduce`).
         let (u, v) = (self.wrap.0.get().reduce(uv[0] as f64), self.wrap.1.get().reduce(uv[1] as f64));
         match self.filter.get() {
-            Filter::Nearest => self.nearest(&self.tex.levels()[0], u, v),
-            Filter::Bilinear => self.bilinear(&self.tex.levels()[0], u, v),
-            Filter::Trilinear => self.trilinear(f.lod, u, v),
+            Filter::Nearest => self.nearest(u, v),
+            Filter::Bilinear => self.bilinear(0, u, v),
+            Filter::Trilinear => self.trilinear(lod, u, v),
             Filter::Anisotropic => {
-                if f.probes == 1 {
-                    return self.trilinear(f.lod, u, v);
+                if probes == 1 {
+                    return self.trilinear(lod, u, v);
                 }
-                let n = f.probes as f64;
+                let n = probes as f64;
                 let mut sum = [0.0f32; C];
-                for i in 1..=f.probes {
+                for i in 1..=probes {
                     let t = i as f64 / (n + 1.0) - 0.5;
-                    let probe = self.trilinear(f.lod, u + t * f.major[0], v + t * f.major[1]);
+                    let probe = self.trilinear(lod, u + t * major[0], v + t * major[1]);
                     for (s, p) in sum.iter_mut().zip(probe) {
                         *s += p;
                     }
                 }
-                sum.map(|s| s / f.probes as f32)
+                sum.map(|s| s / probes as f32)
             }
         }
     }
@@ -379,24 +419,22 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
 
     /// Nearest texel to `(u, v)`, coordinates already [`Wrap::reduce`]d (as below).
     #[inline(always)]
-    fn nearest(&self, level: &Level, u: f64, v: f64) -> [f32; C] {
+    fn nearest(&self, u: f64, v: f64) -> [f32; C] {
         let (wu, wv) = (self.wrap.0.get(), self.wrap.1.get());
-        let i = wu.index((u * level.width as f64).floor() as i64, level.width);
-        let j = wv.index((v * level.height as f64).floor() as i64, level.height);
+        let (level, [w, h]) = (&self.tex.levels()[0], self.sizes[0]);
+        let i = wu.index(floor_split(u * w).0, level.width);
+        let j = wv.index(floor_split(v * h).0, level.height);
         self.texel(level, i, j)
     }
 
     #[inline(always)]
-    fn bilinear(&self, level: &Level, u: f64, v: f64) -> [f32; C] {
+    fn bilinear(&self, l: usize, u: f64, v: f64) -> [f32; C] {
         let (wu, wv) = (self.wrap.0.get(), self.wrap.1.get());
-        let x = u * level.width as f64 - 0.5;
-        let y = v * level.height as f64 - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
-        let (a, b) = ((x - x0) as f32, (y - y0) as f32);
-        let (i, j) = (x0 as i64, y0 as i64);
-        // Saturating: a huge coordinate saturates the cast to i64::MAX.
-        let (i0, i1) = (wu.index(i, level.width), wu.index(i.saturating_add(1), level.width));
-        let (j0, j1) = (wv.index(j, level.height), wv.index(j.saturating_add(1), level.height));
+        let (level, [w, h]) = (&self.tex.levels()[l], self.sizes[l]);
+        let ((i, a), (j, b)) = (floor_split(u * w - 0.5), floor_split(v * h - 0.5));
+        let (a, b) = (a as f32, b as f32);
+        let (i0, i1) = (wu.index(i, level.width), wu.index(i + 1, level.width));
+        let (j0, j1) = (wv.index(j, level.height), wv.index(j + 1, level.height));
         let (t00, t10) = (self.texel(level, i0, j0), self.texel(level, i1, j0));
         let (t01, t11) = (self.texel(level, i0, j1), self.texel(level, i1, j1));
         std::array::from_fn(|k| {
@@ -407,19 +445,18 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
     /// Levels `floor(lambda)` and `floor(lambda) + 1` blended by `frac(lambda)`; level 0 for
     /// `lambda <= 0` (magnification) or NaN, the last level `q` for `lambda >= q`.
     #[inline(always)]
-    fn trilinear(&self, lod: Lod, u: f64, v: f64) -> [f32; C] {
-        let levels = self.tex.levels();
-        if lod.level < 0 || (lod.level == 0 && lod.frac == 0.0) || lod.frac.is_nan() {
-            return self.bilinear(&levels[0], u, v);
+    fn trilinear(&self, lod: Blend, u: f64, v: f64) -> [f32; C] {
+        let f = lod.frac;
+        if lod.level < 0 || (lod.level == 0 && f == 0.0) || f.is_nan() {
+            return self.bilinear(0, u, v);
         }
-        let q = levels.len() - 1;
+        let q = self.tex.levels().len() - 1;
         let d1 = (lod.level as usize).min(q);
-        let t1 = self.bilinear(&levels[d1], u, v);
-        let f = lod.frac as f32;
+        let t1 = self.bilinear(d1, u, v);
         if d1 == q || f == 0.0 {
             return t1;
         }
-        let t2 = self.bilinear(&levels[d1 + 1], u, v);
+        let t2 = self.bilinear(d1 + 1, u, v);
         std::array::from_fn(|k| (1.0 - f) * t1[k] + f * t2[k])
     }
 }

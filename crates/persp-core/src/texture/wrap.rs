@@ -51,11 +51,12 @@ impl Wrap {
     pub fn index(self, i: i64, n: usize) -> Option<usize> {
         let n = n as i64;
         match self {
-            // The range tests skip the division for indices of a `reduce`d coordinate.
-            Wrap::Repeat => Some(if (0..n).contains(&i) { i } else { i.rem_euclid(n) } as usize),
+            // Indices of a `reduce`d coordinate are at most one period out: a select then, no
+            // division (and no branch to mispredict on small levels, which wrap all the time).
+            Wrap::Repeat => Some(within_periods(i, n) as usize),
             Wrap::ClampToEdge => Some(i.clamp(0, n - 1) as usize),
             Wrap::Mirror => {
-                let m = if (0..2 * n).contains(&i) { i } else { i.rem_euclid(2 * n) };
+                let m = within_periods(i, 2 * n);
                 Some(if m < n { m } else { 2 * n - 1 - m } as usize)
             }
             Wrap::Border => (0..n).contains(&i).then_some(i as usize),
@@ -81,4 +82,11 @@ impl Wrap {
             Wrap::ClampToEdge | Wrap::Border => u,
         }
     }
+}
+
+/// `i mod period` in `0..period`.
+#[inline(always)]
+fn within_periods(i: i64, period: i64) -> i64 {
+    let near = if i < 0 { i + period } else if i >= period { i - period } else { i };
+    if (0..period).contains(&near) { near } else { i.rem_euclid(period) }
 }

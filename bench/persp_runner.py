@@ -21,17 +21,21 @@ import persp
 import scenes
 
 def sample_texture(runner: "PerspRunner", frags: persp.Fragments) -> np.ndarray:
-    """S4's texturing: uv and its analytic derivatives from ``persp.interpolate(...,
-    derivatives=True)``, then ``persp.texture`` trilinear with repeat wrap, as llvmpipe's
-    GL_LINEAR_MIPMAP_LINEAR. Returns ``(H, W, 4) float32`` RGBA in [0, 1].
+    """S4's texturing: ``persp.texture_fragments``, which interpolates uv with its analytic
+    derivatives per covered pixel and samples the texture trilinearly with repeat wrap, as
+    llvmpipe's GL_LINEAR_MIPMAP_LINEAR (the same values, bit for bit, as
+    ``persp.interpolate(..., derivatives=True)`` then ``persp.texture``; empty pixels are 0, as
+    the GL side clears them). Returns ``(H, W, 4) float32`` RGBA in [0, 1].
 
     The GL side uploads the texture bottom row first (GL's ``v = 0`` is the image's last row);
     persp's ``v`` runs down from the top row, so the runner samples at ``(u, 1 - v)``, flipped
     once per vertex (interpolation commutes with that affine map), and the checker is linear
-    RGBA8 on both sides (``value / 255``).
+    RGBA8 on both sides (``value / 255``). In reused frames (``rasterize(..., out=frags)`` gave
+    back the previous frame's Fragments) the previous frame's color array is written over.
     """
-    uv, uv_dx, uv_dy = persp.interpolate(runner.uv_persp, frags, runner.scene.tri, threads=runner.threads, derivatives=True)
-    return persp.texture(runner.texture, uv, uv_dx, uv_dy, "trilinear", "repeat", threads=runner.threads)
+    reuse = frags is runner.frags and runner.attr_out is not None
+    out = runner.attr_out if reuse else None
+    return persp.texture_fragments(runner.texture, runner.uv_persp, frags, runner.scene.tri, "trilinear", "repeat", threads=runner.threads, out=out)
 
 
 class PerspRunner:

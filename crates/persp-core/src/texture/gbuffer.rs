@@ -245,3 +245,60 @@ impl Rows<'_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::texture::{ColorSpace, Filter, Wrap};
+    use crate::{ClipMesh, RasterOptions, Resolution, rasterize};
+
+    /// Both builds of [`Rows::fill_row`] over every row of one image.
+    struct Both<'a> {
+        rows: Rows<'a>,
+        width: usize,
+        out: [&'a mut [f32]; 2],
+    }
+
+    impl SampleJob for Both<'_> {
+        fn run<const C: usize, R: Sample<C>>(self, reader: &R) {
+            let [a, b] = self.out;
+            for (row, (a, b)) in a.chunks_mut(self.width * C).zip(b.chunks_mut(self.width * C)).enumerate() {
+                self.rows.fill_row(reader, row, a);
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: the caller checked that the CPU has AVX2.
+                unsafe {
+                    self.rows.fill_avx2(reader, row, b)
+                };
+            }
+        }
+    }
+
+    /// The AVX2 build must give the same bits as the portable one (no FMA contraction).
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn avx2_and_portable_builds_agree_bit_for_bit() {
+        if !crate::simd::avx2_available() {
+            return;
+        }
+        // A receding plane: every level of detail.
+        let pos = [[-1.0, -1.0, 0.0, 1.0], [1.0, -1.0, 0.0, 1.0], [20.0, 0.5, 0.99, 20.0], [-20.0, 0.5, 0.99, 20.0]];
+        let tri = [[0u32, 1, 2], [0, 2, 3]];
+        let (h, w) = (40, 64);
+        let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), Resolution::new(h, w).unwrap(), &RasterOptions::default())
+            .unwrap();
+        let uv = [[0.0, 0.0], [3.0, 0.0], [3.0, 40.0], [0.0, 40.0]];
+        let texels: Vec<u8> = (0..29 * 31 * 3).map(|i| (i * 37 % 256) as u8).collect();
+        let tex = Texture::from_u8(&texels, 29, 31, 3, ColorSpace::Srgb).unwrap();
+        let faults = Faults { bad_id: AtomicUsize::new(usize::MAX), non_finite: AtomicUsize::new(usize::MAX) };
+        let rows = Rows { frags: frags.view(), tri: &tri, uv: &uv, faults: &faults };
+        for filter in [Filter::Nearest, Filter::Bilinear, Filter::Trilinear, Filter::Anisotropic] {
+            for wrap in [Wrap::Repeat, Wrap::ClampToEdge, Wrap::Mirror, Wrap::Border] {
+                let sampler = Sampler { filter, wrap: [wrap, Wrap::Mirror], border: [0.5; 4], ..Default::default() };
+                let (mut a, mut b) = (vec![0.0f32; h as usize * w as usize * 3], vec![1.0f32; h as usize * w as usize * 3]);
+                with_reader(&tex, &sampler, Both { rows, width: w as usize, out: [&mut a, &mut b] });
+                assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{filter:?} {wrap:?}");
+                assert!(a.iter().any(|&v| v > 0.0));
+            }
+        }
+    }
+}

@@ -163,3 +163,16 @@ def texture(
     max_anisotropy: int,
     threads: Optional[int],
 ) -> npt.NDArray[np.float32]: ...
+def texture_fragments(
+    tex: Texture,
+    uv: npt.NDArray[np.float32],
+    frags: Fragments,
+    tri: npt.NDArray[np.integer],
+    filter: str,
+    wrap_u: str,
+    wrap_v: str,
+    border: Tuple[float, float, float, float],
+    max_anisotropy: int,
+    threads: Optional[int],
+    out: Optional[npt.NDArray[np.float32]],
+) -> npt.NDArray[np.float32]: ...

@@ -61,7 +61,7 @@ fn main() -> persp_core::Result<()> {
     let pos: Vec<[f32; 4]> = corners.iter().map(|&p| project(p, aspect)).collect();
     let tri = [[0u32, 1, 2], [0, 2, 3]];
     let uv: Vec<f32> = corners.iter().flat_map(|p| [(p[0] / 4.0) as f32, (p[2] / 4.0) as f32]).collect();
-    let side: usize = std::env::var("SIDE").ok().and_then(|s| s.parse().ok()).unwrap_or(1024);
+    let side = 1024;
     let texels: Vec<u8> = (0..side * side)
         .flat_map(|i| {
             let (r, c) = (i / side, i % side);

@@ -2,8 +2,8 @@
 //!
 //! Walks the tile's bin in order. For each piece and each of its rows inside the tile, the covered
 //! pixels form one span (a triangle is convex), found exactly by solving each integer edge
-//! function for its sign change (`Edge::clip_row_span`), so the inner loop has no coverage test at
-//! all, only the depth test: the key is `z/w` from the piece's depth plane, evaluated in f64 and
+//! function for its sign change (`Edge::row_bound`, a floor division stepped from row to row), so
+//! the inner loop has no coverage test at all, only the depth test: the key is `z/w` from the piece's depth plane, evaluated in f64 and
 //! rounded to f32 (the value the output shows, so that "equal depth" means equal output depth),
 //! and a pixel is taken only by a strictly smaller key. Since pieces arrive in triangle order, an
 //! exact tie keeps the lower triangle index.
@@ -30,8 +30,10 @@ pub const EMPTY: u32 = u32::MAX;
 
 /// Per-tile scratch, reused from tile to tile by one worker.
 pub struct TileScratch {
-    pub depth: Box<[f32; TILE_W * TILE_H]>,
-    pub id: Box<[u32; TILE_W * TILE_H]>,
+    /// `TILE_W * TILE_H` pixels, row-major, then `SPAN_LANES` that no pixel maps to, so that
+    /// the vector kernel's last 8-pixel window never leaves the array.
+    pub depth: Box<[f32; SCRATCH]>,
+    pub id: Box<[u32; SCRATCH]>,
     /// Set by [`raster_tile`] when one piece covers the whole tile; `depth` and `id` are then
     /// not written.
     pub sole: Option<SolePiece>,
@@ -49,8 +51,8 @@ pub struct SolePiece {
 impl Default for TileScratch {
     fn default() -> Self {
         TileScratch {
-            depth: Box::new([f32::INFINITY; TILE_W * TILE_H]),
-            id: Box::new([EMPTY; TILE_W * TILE_H]),
+            depth: Box::new([f32::INFINITY; SCRATCH]),
+            id: Box::new([EMPTY; SCRATCH]),
             sole: None,
         }
     }
@@ -108,19 +110,20 @@ pub fn raster_tile_over(
         unsafe { raster_tile_avx2(rows, cols, bin, batches, scratch) };
         return;
     }
-    raster_tile_generic(rows, cols, bin, batches, scratch);
+    raster_tile_generic::<false>(rows, cols, bin, batches, scratch);
 }
 
-/// The same code compiled for AVX2: the compiler vectorizes the depth loop 4 doubles wide. No FMA
-/// is enabled, so every result is bit-identical to the generic path (tested).
+/// The same code compiled for AVX2, spans through the hand-vectorized [`depth_test_span_avx2`].
+/// No FMA is enabled, so every result is bit-identical to the generic path (tested).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn raster_tile_avx2(rows: (i64, i64), cols: (i64, i64), bin: &[u32], batches: &[SetupBatch], scratch: &mut TileScratch) {
-    raster_tile_generic(rows, cols, bin, batches, scratch);
+    raster_tile_generic::<true>(rows, cols, bin, batches, scratch);
 }
 
+/// `AVX2`: whether the CPU has AVX2 (the caller is compiled for it).
 #[inline(always)]
-fn raster_tile_generic(
+fn raster_tile_generic<const AVX2: bool>(
     rows: (i64, i64),
     cols: (i64, i64),
     bin: &[u32],
@@ -138,14 +141,22 @@ fn raster_tile_generic(
         let (r0, r1) = (rows.0.max(br0), rows.1.min(br1));
         let (c0, c1) = (cols.0.max(bc0), cols.1.min(bc1));
         if !full && c1 - c0 < NARROW {
+            #[cfg(target_arch = "x86_64")]
+            if AVX2 {
+                // SAFETY: `AVX2` says the CPU has AVX2.
+                unsafe { raster_narrow_avx2(piece, (r0, r1), (c0, c1), rows, cols, scratch) };
+                continue;
+            }
             raster_narrow(piece, (r0, r1), (c0, c1), rows, cols, scratch);
             continue;
         }
-        for row in r0..=r1 {
+        let mut bounds = piece.edges.map(|e| e.row_bound(r0));
+        for row in r0..r1 + 1 {
             let (mut lo, mut hi) = (c0, c1);
             if !full {
-                for edge in &piece.edges {
-                    edge.clip_row_span(row, &mut lo, &mut hi);
+                for bound in &mut bounds {
+                    bound.clip(&mut lo, &mut hi);
+                    bound.next_row();
                 }
                 if lo > hi {
                     continue;
@@ -154,12 +165,19 @@ fn raster_tile_generic(
             let base = (row - rows.0) as usize * TILE_W;
             let start = base + (lo - cols.0) as usize;
             let end = base + (hi - cols.0) as usize + 1;
+            let row_part = piece.depth.row_part(row as f64);
+            #[cfg(target_arch = "x86_64")]
+            if AVX2 {
+                // SAFETY: `AVX2` says the CPU has AVX2.
+                unsafe { depth_test_span_avx2(scratch, start..end, lo as f64, piece.depth.a, row_part, piece.parent) };
+                continue;
+            }
             depth_test_span(
                 &mut scratch.depth[start..end],
                 &mut scratch.id[start..end],
                 lo as f64,
                 piece.depth.a,
-                piece.depth.row_part(row as f64),
+                row_part,
                 piece.parent,
             );
         }
@@ -187,8 +205,9 @@ fn prefetch(piece: &CoverageTri) {
     let _ = piece;
 }
 
-/// Pieces spanning fewer columns than this in a tile are covered pixel by pixel.
-const NARROW: i64 = 8;
+/// Pieces spanning fewer columns than this in a tile are covered pixel by pixel (no divisions),
+/// or by one 8-lane vector step per row.
+const NARROW: i64 = SPAN_LANES as i64;
 
 /// Coverage by stepping the edge functions across each row of a narrow piece.
 #[inline(always)]
@@ -201,11 +220,11 @@ fn raster_narrow(
     scratch: &mut TileScratch,
 ) {
     let steps = piece.edges.map(|e| e.a * ONE_PIXEL);
-    for row in r0..=r1 {
+    for row in r0..r1 + 1 {
         let mut e = piece.edges.map(|e| e.at_pixel(row, c0));
         let row_part = piece.depth.row_part(row as f64);
         let base = (row - rows.0) as usize * TILE_W;
-        for col in c0..=c1 {
+        for col in c0..c1 + 1 {
             if e[0] >= 0 && e[1] >= 0 && e[2] >= 0 {
                 let i = base + (col - cols.0) as usize;
                 let z = piece.depth.at(col as f64, row_part) as f32;
@@ -225,9 +244,140 @@ fn raster_narrow(
 #[inline(always)]
 fn depth_test_span(depth: &mut [f32], id: &mut [u32], first_col: f64, a: f64, row_part: f64, winner: u32) {
     for (i, (d, id)) in depth.iter_mut().zip(id.iter_mut()).enumerate() {
-        let z = (a * (first_col + i as f64) + row_part) as f32; // = Plane::at, bit for bit
+        // = Plane::at, bit for bit; the offset through i32 (exact, and it vectorizes).
+        let z = (a * (first_col + (i as i32) as f64) + row_part) as f32;
         let nearer = z < *d;
         *d = if nearer { z } else { *d };
         *id = if nearer { winner } else { *id };
+    }
+}
+
+/// Pixels per step of [`depth_test_span_avx2`].
+const SPAN_LANES: usize = 8;
+
+/// Scratch elements a tile keeps: its pixels and the vector kernel's overhang.
+const SCRATCH: usize = TILE_W * TILE_H + SPAN_LANES;
+
+/// [`depth_test_span`] over `scratch[span]`, eight pixels a step in AVX2 registers, the last
+/// step masked to the span. The compiler's own vectorization of the loop spent most of its
+/// instructions on the scalar remainder of each row. Same arithmetic, same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn depth_test_span_avx2(scratch: &mut TileScratch, span: std::ops::Range<usize>, first_col: f64, a: f64, row_part: f64, winner: u32) {
+    use std::arch::x86_64::*;
+    assert!(span.start <= span.end && span.end <= TILE_W * TILE_H);
+    let plane = Plane8::new(a, row_part);
+    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let winner = _mm256_set1_epi32(winner as i32);
+    let mut col = first_col;
+    let mut i = span.start;
+    while i < span.end {
+        // Lanes inside the span: lane < end - i.
+        let inside = _mm256_cmpgt_epi32(_mm256_set1_epi32((span.end - i) as i32), lane);
+        // SAFETY: i < span.end <= TILE_W * TILE_H.
+        unsafe { depth_test8(scratch, i, plane.z(col), inside, winner) };
+        col += SPAN_LANES as f64;
+        i += SPAN_LANES;
+    }
+}
+
+/// [`raster_narrow`] with the eight columns of a row tested at once in AVX2 registers: the edge
+/// functions in two i64 vectors per edge, the lanes' coverage packed to one mask, then one
+/// masked [`depth_test8`]. The same integers and depth expression, so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn raster_narrow_avx2(
+    piece: &CoverageTri,
+    (r0, r1): (i64, i64),
+    (c0, c1): (i64, i64),
+    rows: (i64, i64),
+    cols: (i64, i64),
+    scratch: &mut TileScratch,
+) {
+    use std::arch::x86_64::*;
+    assert!(c0 >= cols.0 && c1 - c0 < SPAN_LANES as i64 && r0 >= rows.0 && r1 - rows.0 < TILE_H as i64);
+    // Per edge, its change from the first column at each lane: lanes 0-3 and 4-7.
+    let offsets = piece.edges.map(|e| {
+        let s = e.a * ONE_PIXEL;
+        [_mm256_setr_epi64x(0, s, 2 * s, 3 * s), _mm256_setr_epi64x(4 * s, 5 * s, 6 * s, 7 * s)]
+    });
+    let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let within = _mm256_cmpgt_epi32(_mm256_set1_epi32((c1 - c0 + 1) as i32), lanes);
+    let low_halves = _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6);
+    let winner = _mm256_set1_epi32(piece.parent as i32);
+    let minus_one = _mm256_set1_epi64x(-1);
+    let at_first_col = |row: i64| [0, 1, 2].map(|k| _mm256_set1_epi64x(piece.edges[k].at_pixel(row, c0)));
+    let inside = |e: __m256i, offset: __m256i| _mm256_cmpgt_epi64(_mm256_add_epi64(e, offset), minus_one);
+    for row in r0..r1 + 1 {
+        let [e0, e1, e2] = at_first_col(row);
+        let half = |h: usize| {
+            let c = _mm256_and_si256(inside(e0, offsets[0][h]), inside(e1, offsets[1][h]));
+            _mm256_and_si256(c, inside(e2, offsets[2][h]))
+        };
+        // 64-bit lane masks to 32-bit lanes: the low halves of lanes 0-3, then of lanes 4-7.
+        let lo = _mm256_permutevar8x32_epi32(half(0), low_halves);
+        let hi = _mm256_permutevar8x32_epi32(half(1), low_halves);
+        let mask = _mm256_and_si256(_mm256_blend_epi32::<0xF0>(lo, hi), within);
+        let start = (row - rows.0) as usize * TILE_W + (c0 - cols.0) as usize;
+        let plane = Plane8::new(piece.depth.a, piece.depth.row_part(row as f64));
+        // SAFETY: start < TILE_W * TILE_H (asserted bounds above).
+        unsafe { depth_test8(scratch, start, plane.z(c0 as f64), mask, winner) };
+    }
+}
+
+/// A depth plane's row, for eight consecutive columns at a time.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Plane8 {
+    a: std::arch::x86_64::__m256d,
+    row_part: std::arch::x86_64::__m256d,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Plane8 {
+    #[target_feature(enable = "avx2")]
+    fn new(a: f64, row_part: f64) -> Self {
+        use std::arch::x86_64::_mm256_set1_pd;
+        Plane8 { a: _mm256_set1_pd(a), row_part: _mm256_set1_pd(row_part) }
+    }
+
+    /// `(a * col + row_part) as f32` (Plane::at) at columns `first_col..first_col + 8`.
+    #[target_feature(enable = "avx2")]
+    fn z(&self, first_col: f64) -> std::arch::x86_64::__m256 {
+        use std::arch::x86_64::*;
+        let base = _mm256_set1_pd(first_col);
+        let at = |c| _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(self.a, _mm256_add_pd(base, c)), self.row_part));
+        let lo = at(_mm256_setr_pd(0.0, 1.0, 2.0, 3.0));
+        let hi = at(_mm256_setr_pd(4.0, 5.0, 6.0, 7.0));
+        _mm256_set_m128(hi, lo)
+    }
+}
+
+/// One masked 8-pixel depth test at scratch index `i`: lanes of `mask` (all ones or zeros, per
+/// 32 bits) whose `z` is strictly nearer take `z` and `winner`; the others store back what they
+/// loaded.
+///
+/// # Safety
+/// The CPU must have AVX2, and `i < TILE_W * TILE_H` (so `i + 8 <= SCRATCH`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn depth_test8(
+    scratch: &mut TileScratch,
+    i: usize,
+    z: std::arch::x86_64::__m256,
+    mask: std::arch::x86_64::__m256i,
+    winner: std::arch::x86_64::__m256i,
+) {
+    use std::arch::x86_64::*;
+    // SAFETY: i + 8 <= SCRATCH (the caller's promise).
+    unsafe {
+        let dp = scratch.depth.as_mut_ptr().add(i);
+        let ip = scratch.id.as_mut_ptr().add(i).cast::<__m256i>();
+        let d = _mm256_loadu_ps(dp);
+        let nearer = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(z, d), _mm256_castsi256_ps(mask));
+        _mm256_storeu_ps(dp, _mm256_blendv_ps(d, z, nearer));
+        let ids = _mm256_castsi256_ps(_mm256_loadu_si256(ip));
+        _mm256_storeu_si256(ip, _mm256_castps_si256(_mm256_blendv_ps(ids, _mm256_castsi256_ps(winner), nearer)));
     }
 }

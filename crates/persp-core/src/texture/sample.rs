@@ -24,9 +24,10 @@
 
 use rayon::prelude::*;
 
-use super::lod::{anisotropic_footprint, isotropic_lod};
+use super::lod::{Lod, anisotropic_footprint, isotropic_lod};
 use super::{Level, Texture, Wrap};
 use crate::error::{Error, Result};
+use crate::limits::MAX_SIDE;
 use crate::threads;
 
 /// How a texture is filtered (module doc).
@@ -128,16 +129,11 @@ pub fn sample(
     }
     let mut out = vec![0.0f32; uv.len() * tex.channels()];
     let pool = threads::pool(threads::thread_count(threads)?)?;
-    pool.install(|| match tex.channels() {
-        1 => run::<1>(tex, sampler, uv, derivatives, &mut out),
-        2 => run::<2>(tex, sampler, uv, derivatives, &mut out),
-        3 => run::<3>(tex, sampler, uv, derivatives, &mut out),
-        _ => run::<4>(tex, sampler, uv, derivatives, &mut out),
-    });
+    pool.install(|| with_reader(tex, sampler, Points { uv, derivatives, out: &mut out }));
     Ok(out)
 }
 
-fn check_finite(arg: &'static str, v: &[[f32; 2]]) -> Result<()> {
+pub(super) fn check_finite(arg: &'static str, v: &[[f32; 2]]) -> Result<()> {
     match v.iter().position(|p| !(p[0].is_finite() && p[1].is_finite())) {
         Some(index) => Err(Error::NonFinite { arg, what: "coordinate", index, value: format!("{:?}", v[index]) }),
         None => Ok(()),
@@ -147,32 +143,35 @@ fn check_finite(arg: &'static str, v: &[[f32; 2]]) -> Result<()> {
 /// Samples per unit of parallel work.
 const CHUNK: usize = 2048;
 
-fn run<const C: usize>(
-    tex: &Texture,
-    sampler: &Sampler,
-    uv: &[[f32; 2]],
-    derivatives: Option<UvDerivatives>,
-    out: &mut [f32],
-) {
-    let reader = Reader::<C> { tex, sampler, border: std::array::from_fn(|k| sampler.border[k]) };
-    out.par_chunks_mut(CHUNK * C).enumerate().for_each(|(chunk, out)| {
-        let first = chunk * CHUNK;
-        #[cfg(target_arch = "x86_64")]
-        if crate::simd::avx2_available() {
-            // SAFETY: the CPU supports AVX2 (checked at run time just above).
-            unsafe { sample_chunk_avx2(&reader, uv, derivatives, first, out) };
-            return;
-        }
-        sample_chunk(&reader, uv, derivatives, first, out);
-    });
+/// [`sample`]'s work: one sample per coordinate, in parallel chunks.
+struct Points<'a> {
+    uv: &'a [[f32; 2]],
+    derivatives: Option<UvDerivatives<'a>>,
+    out: &'a mut [f32],
+}
+
+impl SampleJob for Points<'_> {
+    fn run<const C: usize, R: Sample<C>>(self, reader: &R) {
+        let Points { uv, derivatives, out } = self;
+        out.par_chunks_mut(CHUNK * C).enumerate().for_each(|(chunk, out)| {
+            let first = chunk * CHUNK;
+            #[cfg(target_arch = "x86_64")]
+            if crate::simd::avx2_available() {
+                // SAFETY: the CPU supports AVX2 (checked at run time just above).
+                unsafe { sample_chunk_avx2(reader, uv, derivatives, first, out) };
+                return;
+            }
+            sample_chunk(reader, uv, derivatives, first, out);
+        });
+    }
 }
 
 /// The same code built for AVX2 (rounding inline instead of a libm call, wider loads); no FMA,
 /// so the values are identical to the portable build's.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn sample_chunk_avx2<const C: usize>(
-    reader: &Reader<C>,
+fn sample_chunk_avx2<const C: usize, R: Sample<C>>(
+    reader: &R,
     uv: &[[f32; 2]],
     derivatives: Option<UvDerivatives>,
     first: usize,
@@ -181,52 +180,227 @@ fn sample_chunk_avx2<const C: usize>(
     sample_chunk(reader, uv, derivatives, first, out);
 }
 
+/// Samples `uv[first..]` into `out` (as many samples as it holds), batch by batch.
 #[inline(always)]
-fn sample_chunk<const C: usize>(
-    reader: &Reader<C>,
+fn sample_chunk<const C: usize, R: Sample<C>>(
+    reader: &R,
     uv: &[[f32; 2]],
     derivatives: Option<UvDerivatives>,
     first: usize,
     out: &mut [f32],
 ) {
-    for (n, texel) in out.chunks_exact_mut(C).enumerate() {
-        let p = first + n;
-        let (dx, dy) = derivatives.map_or(([0.0; 2], [0.0; 2]), |(dx, dy)| (dx[p], dy[p]));
-        texel.copy_from_slice(&reader.sample(uv[p], dx, dy));
+    for (n, out) in out.chunks_mut(BATCH * C).enumerate() {
+        let points = first + n * BATCH..first + n * BATCH + out.len() / C;
+        let derivatives = derivatives.map(|(dx, dy)| (&dx[points.clone()], &dy[points.clone()]));
+        reader.sample_batch(&uv[points], derivatives, out);
     }
 }
 
-/// A texture and sampler for `C` channels: the per-sample code, with no allocation.
-struct Reader<'a, const C: usize> {
+/// Samples per batch. A batch's footprints (levels of detail) are computed first, in a loop of
+/// independent iterations that the CPU overlaps, then its texels are read: per sample, the
+/// division and logarithm of the level of detail would otherwise sit on one long chain of
+/// dependent operations with the texel reads.
+pub(super) const BATCH: usize = 32;
+
+/// Filtered reads of a texture with `C` channels: what a sampling loop calls.
+pub(super) trait Sample<const C: usize>: Sync {
+    /// The filtered values at `uv[i]` with derivatives `(dx[i], dy[i])` (per pixel right and
+    /// down; `None`: zero) into `out[i * C..][..C]`, for at most [`BATCH`] samples.
+    fn sample_batch(&self, uv: &[[f32; 2]], derivatives: Option<UvDerivatives>, out: &mut [f32]);
+}
+
+/// A sampling loop, run by [`with_reader`] with the reader made for the texture and sampler.
+pub(super) trait SampleJob {
+    fn run<const C: usize, R: Sample<C>>(self, reader: &R);
+}
+
+/// A sampler setting (filter or wrap mode) fixed at compile time ([`Fixed`]) or read at run time
+/// (the enum itself). The sample loop is compiled once per common sampler, so that no sample
+/// branches on a setting and the texel reads of modes without a border carry no `Option`; other
+/// samplers share one build with the settings read at run time. One body either way.
+pub(super) trait Setting<T>: Copy + Send + Sync {
+    fn get(self) -> T;
+}
+
+/// The setting number `K` of [`Filter::ALL`] or [`Wrap::ALL`].
+#[derive(Clone, Copy)]
+pub(super) struct Fixed<const K: usize>;
+
+impl<const K: usize> Setting<Filter> for Fixed<K> {
+    #[inline(always)]
+    fn get(self) -> Filter {
+        Filter::ALL[K]
+    }
+}
+
+impl<const K: usize> Setting<Wrap> for Fixed<K> {
+    #[inline(always)]
+    fn get(self) -> Wrap {
+        Wrap::ALL[K]
+    }
+}
+
+impl Setting<Filter> for Filter {
+    #[inline(always)]
+    fn get(self) -> Filter {
+        self
+    }
+}
+
+impl Setting<Wrap> for Wrap {
+    #[inline(always)]
+    fn get(self) -> Wrap {
+        self
+    }
+}
+
+impl Filter {
+    /// Every filter, in the order [`Fixed`] numbers them.
+    pub const ALL: [Filter; 4] = [Filter::Nearest, Filter::Bilinear, Filter::Trilinear, Filter::Anisotropic];
+}
+
+/// Runs `job` with the reader for `tex` and `sampler`: compiled per channel count and filter, and
+/// per wrap mode where both axes use the same one (the rest read their wrap modes at run time).
+pub(super) fn with_reader<J: SampleJob>(tex: &Texture, sampler: &Sampler, job: J) {
+    match tex.channels() {
+        1 => by_filter::<1, J>(tex, sampler, job),
+        2 => by_filter::<2, J>(tex, sampler, job),
+        3 => by_filter::<3, J>(tex, sampler, job),
+        _ => by_filter::<4, J>(tex, sampler, job),
+    }
+}
+
+fn by_filter<const C: usize, J: SampleJob>(tex: &Texture, sampler: &Sampler, job: J) {
+    match sampler.filter {
+        Filter::Nearest => by_wrap::<C, _, J>(tex, sampler, Fixed::<0>, job),
+        Filter::Bilinear => by_wrap::<C, _, J>(tex, sampler, Fixed::<1>, job),
+        Filter::Trilinear => by_wrap::<C, _, J>(tex, sampler, Fixed::<2>, job),
+        Filter::Anisotropic => by_wrap::<C, _, J>(tex, sampler, Fixed::<3>, job),
+    }
+}
+
+fn by_wrap<const C: usize, F: Setting<Filter>, J: SampleJob>(tex: &Texture, sampler: &Sampler, filter: F, job: J) {
+    fn go<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>, J: SampleJob>(
+        tex: &Texture,
+        sampler: &Sampler,
+        filter: F,
+        wrap: (U, V),
+        job: J,
+    ) {
+        let border = std::array::from_fn(|k| sampler.border[k]);
+        let mut sizes = [[0.0; 2]; MAX_LEVELS];
+        for (size, level) in sizes.iter_mut().zip(tex.levels()) {
+            *size = [level.width as f64, level.height as f64];
+        }
+        job.run(&Reader::<C, F, U, V> { tex, sizes, filter, wrap, max_anisotropy: sampler.max_anisotropy, border });
+    }
+    match sampler.wrap {
+        [Wrap::Repeat, Wrap::Repeat] => go::<C, F, _, _, J>(tex, sampler, filter, (Fixed::<0>, Fixed::<0>), job),
+        [Wrap::ClampToEdge, Wrap::ClampToEdge] => go::<C, F, _, _, J>(tex, sampler, filter, (Fixed::<1>, Fixed::<1>), job),
+        [Wrap::Mirror, Wrap::Mirror] => go::<C, F, _, _, J>(tex, sampler, filter, (Fixed::<2>, Fixed::<2>), job),
+        [Wrap::Border, Wrap::Border] => go::<C, F, _, _, J>(tex, sampler, filter, (Fixed::<3>, Fixed::<3>), job),
+        [u, v] => go::<C, F, Wrap, Wrap, J>(tex, sampler, filter, (u, v), job),
+    }
+}
+
+/// The most levels a texture has (a side of `MAX_SIDE` texels halved down to 1).
+const MAX_LEVELS: usize = MAX_SIDE.ilog2() as usize + 1;
+
+/// `floor(x)` as an integer, and `x - floor(x)`. `x` is clamped to `+-2^52` first (NaN to
+/// `-2^52`), so that the cast needs no saturation checks: only coordinates that no wrap mode
+/// brought near the texture (clamp or border modes, far anisotropic probes) get there, and they
+/// read the same edge or border texels either way.
+#[inline(always)]
+fn floor_split(x: f64) -> (i64, f64) {
+    const LIMIT: f64 = (1u64 << 52) as f64;
+    let x = x.max(-LIMIT).min(LIMIT);
+    let whole = x.floor();
+    // SAFETY: `whole` is an integer in [-2^52, 2^52], which i64 holds exactly.
+    (unsafe { whole.to_int_unchecked::<i64>() }, x - whole)
+}
+
+/// A texture and sampler settings for `C` channels: the per-sample code, with no allocation.
+struct Reader<'a, const C: usize, F, U, V> {
     tex: &'a Texture,
-    sampler: &'a Sampler,
+    /// `[width, height]` of each level as f64 (converting per sample costs several instructions).
+    sizes: [[f64; 2]; MAX_LEVELS],
+    filter: F,
+    wrap: (U, V),
+    max_anisotropy: u32,
     border: [f32; C],
 }
 
-impl<const C: usize> Reader<'_, C> {
+impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Sample<C> for Reader<'_, C, F, U, V> {
     #[inline(always)]
-    fn sample(&self, uv: [f32; 2], dx: [f32; 2], dy: [f32; 2]) -> [f32; C] {
-        let (u, v) = (uv[0] as f64, uv[1] as f64);
-        let (w, h) = (self.tex.width(), self.tex.height());
-        match self.sampler.filter {
-            Filter::Nearest => self.nearest(&self.tex.levels()[0], u, v),
-            Filter::Bilinear => self.bilinear(&self.tex.levels()[0], u, v),
-            Filter::Trilinear => self.trilinear(isotropic_lod(dx, dy, w, h), u, v),
-            Filter::Anisotropic => {
-                let f = anisotropic_footprint(dx, dy, w, h, self.sampler.max_anisotropy);
-                if f.probes == 1 {
-                    return self.trilinear(f.lambda, u, v);
+    fn sample_batch(&self, uv: &[[f32; 2]], derivatives: Option<UvDerivatives>, out: &mut [f32]) {
+        let (n, w, h) = (uv.len(), self.tex.width(), self.tex.height());
+        // Plain arrays of small values: a struct per sample here costs store-forwarding stalls.
+        let mut lods = [Blend::LEVEL_0; BATCH];
+        let mut axes = [(1u32, [0.0f64; 2]); BATCH]; // anisotropic probes and major axis
+        if let Some((dx, dy)) = derivatives {
+            match self.filter.get() {
+                Filter::Nearest | Filter::Bilinear => {}
+                Filter::Trilinear => {
+                    for ((lod, dx), dy) in lods[..n].iter_mut().zip(dx).zip(dy) {
+                        *lod = Blend::of(isotropic_lod(*dx, *dy, w, h));
+                    }
                 }
-                let n = f.probes as f64;
+                Filter::Anisotropic => {
+                    for (((lod, axis), dx), dy) in lods[..n].iter_mut().zip(&mut axes).zip(dx).zip(dy) {
+                        let f = anisotropic_footprint(*dx, *dy, w, h, self.max_anisotropy);
+                        (*lod, *axis) = (Blend::of(f.lod), (f.probes, f.major));
+                    }
+                }
+            }
+        }
+        for (((texel, uv), lod), axis) in out.chunks_exact_mut(C).zip(uv).zip(lods).zip(axes) {
+            texel.copy_from_slice(&self.filtered(*uv, lod, axis));
+        }
+    }
+}
+
+/// A level of detail as the blend uses it: `floor(lambda)` and `frac(lambda)` rounded to f32.
+#[derive(Clone, Copy)]
+struct Blend {
+    level: i32,
+    frac: f32,
+}
+
+impl Blend {
+    /// Level 0 without blending (magnification, or no derivatives).
+    const LEVEL_0: Blend = Blend { level: i32::MIN, frac: 0.0 };
+
+    #[inline(always)]
+    fn of(lod: Lod) -> Blend {
+        Blend { level: lod.level, frac: lod.frac as f32 }
+    }
+}
+
+impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Reader<'_, C, F, U, V> {
+    /// The filtered value at `uv` for the level of detail `lod` and, for the anisotropic filter,
+    /// `(probes, major axis)`.
+    #[inline(always)]
+    fn filtered(&self, uv: [f32; 2], lod: Blend, (probes, major): (u32, [f64; 2])) -> [f32; C] {
+        // Whole periods off once for every level and probe (exact, `Wrap::reduce`).
+        let (u, v) = (self.wrap.0.get().reduce(uv[0] as f64), self.wrap.1.get().reduce(uv[1] as f64));
+        match self.filter.get() {
+            Filter::Nearest => self.nearest(u, v),
+            Filter::Bilinear => self.bilinear(0, u, v),
+            Filter::Trilinear => self.trilinear(lod, u, v),
+            Filter::Anisotropic => {
+                if probes == 1 {
+                    return self.trilinear(lod, u, v);
+                }
+                let n = probes as f64;
                 let mut sum = [0.0f32; C];
-                for i in 1..=f.probes {
+                for i in 1..=probes {
                     let t = i as f64 / (n + 1.0) - 0.5;
-                    let probe = self.trilinear(f.lambda, u + t * f.major[0], v + t * f.major[1]);
+                    let probe = self.trilinear(lod, u + t * major[0], v + t * major[1]);
                     for (s, p) in sum.iter_mut().zip(probe) {
                         *s += p;
                     }
                 }
-                sum.map(|s| s / f.probes as f32)
+                sum.map(|s| s / probes as f32)
             }
         }
     }
@@ -243,22 +417,22 @@ impl<const C: usize> Reader<'_, C> {
         }
     }
 
+    /// Nearest texel to `(u, v)`, coordinates already [`Wrap::reduce`]d (as below).
     #[inline(always)]
-    fn nearest(&self, level: &Level, u: f64, v: f64) -> [f32; C] {
-        let [wu, wv] = self.sampler.wrap;
-        let i = wu.index((wu.reduce(u) * level.width as f64).floor() as i64, level.width);
-        let j = wv.index((wv.reduce(v) * level.height as f64).floor() as i64, level.height);
+    fn nearest(&self, u: f64, v: f64) -> [f32; C] {
+        let (wu, wv) = (self.wrap.0.get(), self.wrap.1.get());
+        let (level, [w, h]) = (&self.tex.levels()[0], self.sizes[0]);
+        let i = wu.index(floor_split(u * w).0, level.width);
+        let j = wv.index(floor_split(v * h).0, level.height);
         self.texel(level, i, j)
     }
 
     #[inline(always)]
-    fn bilinear(&self, level: &Level, u: f64, v: f64) -> [f32; C] {
-        let [wu, wv] = self.sampler.wrap;
-        let x = wu.reduce(u) * level.width as f64 - 0.5;
-        let y = wv.reduce(v) * level.height as f64 - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
-        let (a, b) = ((x - x0) as f32, (y - y0) as f32);
-        let (i, j) = (x0 as i64, y0 as i64);
+    fn bilinear(&self, l: usize, u: f64, v: f64) -> [f32; C] {
+        let (wu, wv) = (self.wrap.0.get(), self.wrap.1.get());
+        let (level, [w, h]) = (&self.tex.levels()[l], self.sizes[l]);
+        let ((i, a), (j, b)) = (floor_split(u * w - 0.5), floor_split(v * h - 0.5));
+        let (a, b) = (a as f32, b as f32);
         let (i0, i1) = (wu.index(i, level.width), wu.index(i + 1, level.width));
         let (j0, j1) = (wv.index(j, level.height), wv.index(j + 1, level.height));
         let (t00, t10) = (self.texel(level, i0, j0), self.texel(level, i1, j0));
@@ -268,21 +442,21 @@ impl<const C: usize> Reader<'_, C> {
         })
     }
 
+    /// Levels `floor(lambda)` and `floor(lambda) + 1` blended by `frac(lambda)`; level 0 for
+    /// `lambda <= 0` (magnification) or NaN, the last level `q` for `lambda >= q`.
     #[inline(always)]
-    fn trilinear(&self, lambda: f64, u: f64, v: f64) -> [f32; C] {
-        let levels = self.tex.levels();
-        if lambda.is_nan() || lambda <= 0.0 {
-            return self.bilinear(&levels[0], u, v);
+    fn trilinear(&self, lod: Blend, u: f64, v: f64) -> [f32; C] {
+        let f = lod.frac;
+        if lod.level < 0 || (lod.level == 0 && f == 0.0) || f.is_nan() {
+            return self.bilinear(0, u, v);
         }
-        let q = levels.len() - 1;
-        let lambda = lambda.min(q as f64);
-        let d1 = lambda.floor() as usize;
-        let f = (lambda - d1 as f64) as f32;
-        let t1 = self.bilinear(&levels[d1], u, v);
+        let q = self.tex.levels().len() - 1;
+        let d1 = (lod.level as usize).min(q);
+        let t1 = self.bilinear(d1, u, v);
         if d1 == q || f == 0.0 {
             return t1;
         }
-        let t2 = self.bilinear(&levels[d1 + 1], u, v);
+        let t2 = self.bilinear(d1 + 1, u, v);
         std::array::from_fn(|k| (1.0 - f) * t1[k] + f * t2[k])
     }
 }
@@ -290,6 +464,27 @@ impl<const C: usize> Reader<'_, C> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Both builds of [`sample_chunk`] on the same points.
+    struct Both<'a> {
+        uv: &'a [[f32; 2]],
+        dx: &'a [[f32; 2]],
+        dy: &'a [[f32; 2]],
+        out: [&'a mut [f32]; 2],
+    }
+
+    impl SampleJob for Both<'_> {
+        fn run<const C: usize, R: Sample<C>>(self, reader: &R) {
+            let [a, b] = self.out;
+            let derivatives = Some((self.dx, self.dy));
+            sample_chunk(reader, self.uv, derivatives, 0, a);
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the caller checked that the CPU has AVX2.
+            unsafe {
+                sample_chunk_avx2(reader, self.uv, derivatives, 0, b)
+            };
+        }
+    }
 
     /// The AVX2 build must give the same bits as the portable one (no FMA contraction).
     #[test]
@@ -313,11 +508,8 @@ mod tests {
         for filter in [Filter::Nearest, Filter::Bilinear, Filter::Trilinear, Filter::Anisotropic] {
             for wrap in [Wrap::Repeat, Wrap::ClampToEdge, Wrap::Mirror, Wrap::Border] {
                 let sampler = Sampler { filter, wrap: [wrap, Wrap::Mirror], border: [0.5; 4], ..Default::default() };
-                let reader = Reader::<3> { tex: &tex, sampler: &sampler, border: [0.5; 3] };
                 let (mut a, mut b) = (vec![0.0f32; n * 3], vec![0.0f32; n * 3]);
-                sample_chunk(&reader, &uv, Some((&dx, &dy)), 0, &mut a);
-                // SAFETY: checked above that the CPU has AVX2.
-                unsafe { sample_chunk_avx2(&reader, &uv, Some((&dx, &dy)), 0, &mut b) };
+                with_reader(&tex, &sampler, Both { uv: &uv, dx: &dx, dy: &dy, out: [&mut a, &mut b] });
                 assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{filter:?} {wrap:?}");
             }
         }

@@ -189,23 +189,30 @@ pub fn interpolate<'py>(
     let channels = attr.shape()[1];
     let values = attr.as_slice().map_err(|_| PyValueError::new_err("attr: expected a C-contiguous array"))?;
     let attr = Attributes::new(values, channels).map_err(to_py)?;
-    let borrowed = |e: numpy::BorrowError| PyValueError::new_err(format!("frags: its arrays are in use ({e})"));
-    let tri_id = frags.tri_id.bind(py).try_readonly().map_err(borrowed)?;
-    let bary = frags.bary.bind(py).try_readonly().map_err(borrowed)?;
-    let view = FragmentsRef {
-        res: frags.res,
-        tri_id: tri_id.as_slice().map_err(|_| PyValueError::new_err("frags.tri_id must stay C-contiguous"))?,
-        bary: bytemuck::cast_slice(bary.as_slice().map_err(|_| PyValueError::new_err("frags.bary must stay C-contiguous"))?),
-        triangles: &frags.triangles,
-    };
-    let (h, w) = (frags.res.height(), frags.res.width());
+    frags.with_view(py, |view| interpolate_view(py, view, attr, &tri, mode, threads, out, derivatives))
+}
+
+/// [`interpolate`] once the G-buffer is borrowed.
+#[allow(clippy::too_many_arguments)]
+fn interpolate_view<'py>(
+    py: Python<'py>,
+    view: FragmentsRef,
+    attr: Attributes,
+    tri: &Indices<'py>,
+    mode: InterpMode,
+    threads: Option<usize>,
+    out: Option<Bound<'py, PyArray3<f32>>>,
+    derivatives: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let channels = attr.channels;
+    let (h, w) = (view.res.height(), view.res.width());
     if derivatives {
-        return crate::texture::interpolate_with_derivatives(py, view, &tri, attr, mode, threads);
+        return crate::texture::interpolate_with_derivatives(py, view, tri, attr, mode, threads);
     }
     let Some(out) = out else {
         // A fresh output: calloc'd by the core (ordinary stores suit fresh pages), moved into
         // numpy without a copy; an impossible size is a MemoryError, not an abort.
-        let values = match &tri {
+        let values = match tri {
             Indices::I32(t) => {
                 let t = rows::<i32, 3>(t, "tri")?;
                 py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))
@@ -231,7 +238,7 @@ pub fn interpolate<'py>(
         let writable = |e: numpy::BorrowError| PyValueError::new_err(format!("out: must be a writable array ({e})"));
         let mut target = out.try_readwrite().map_err(writable)?;
         let target = target.as_slice_mut().map_err(|_| PyValueError::new_err("out: expected a C-contiguous array"))?;
-        match &tri {
+        match tri {
             Indices::I32(t) => {
                 let t = rows::<i32, 3>(t, "tri")?;
                 py.detach(|| persp_core::interpolate_into(view, t, attr, mode, threads, target))

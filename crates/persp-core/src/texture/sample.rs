@@ -437,9 +437,13 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
         let (j0, j1) = (wv.index(j, level.height), wv.index(j + 1, level.height));
         let (t00, t10) = (self.texel(level, i0, j0), self.texel(level, i1, j0));
         let (t01, t11) = (self.texel(level, i0, j1), self.texel(level, i1, j1));
-        std::array::from_fn(|k| {
-            (1.0 - a) * (1.0 - b) * t00[k] + a * (1.0 - b) * t10[k] + (1.0 - a) * b * t01[k] + a * b * t11[k]
-        })
+        // The corner weights as the per-channel expression below groups them (left to right).
+        let weights = [(1.0 - a) * (1.0 - b), a * (1.0 - b), (1.0 - a) * b, a * b];
+        #[cfg(target_arch = "x86_64")]
+        if C == 4 {
+            return blend_sse([t00, t10, t01, t11], weights);
+        }
+        std::array::from_fn(|k| weights[0] * t00[k] + weights[1] * t10[k] + weights[2] * t01[k] + weights[3] * t11[k])
     }
 
     /// Levels `floor(lambda)` and `floor(lambda) + 1` blended by `frac(lambda)`; level 0 for
@@ -457,8 +461,32 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
             return t1;
         }
         let t2 = self.bilinear(d1 + 1, u, v);
+        #[cfg(target_arch = "x86_64")]
+        if C == 4 {
+            return blend_sse([t1, t2], [1.0 - f, f]);
+        }
         std::array::from_fn(|k| (1.0 - f) * t1[k] + f * t2[k])
     }
+}
+
+/// `(w0 t0 + w1 t1) + ...` for 4-channel texels, the four channels in one SSE register (SSE is
+/// part of x86_64): the scalar expression's operations in its order, so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn blend_sse<const C: usize, const N: usize>(t: [[f32; C]; N], w: [f32; N]) -> [f32; C] {
+    use std::arch::x86_64::*;
+    assert!(C == 4 && N >= 1);
+    let mut out = [0.0f32; C];
+    // SAFETY: every array holds 4 floats (asserted), read and written unaligned.
+    unsafe {
+        let term = |k: usize| _mm_mul_ps(_mm_set1_ps(w[k]), _mm_loadu_ps(t[k].as_ptr()));
+        let mut sum = term(0);
+        for k in 1..N {
+            sum = _mm_add_ps(sum, term(k));
+        }
+        _mm_storeu_ps(out.as_mut_ptr(), sum);
+    }
+    out
 }
 
 #[cfg(test)]

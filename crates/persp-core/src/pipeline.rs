@@ -10,7 +10,7 @@ use crate::error::Result;
 use crate::fragments::{TriangleData, Fragments, GBufferMut};
 use crate::input::{ClipMesh, CullMode, Resolution};
 use crate::raster::{TileScratch, raster_tile};
-use crate::resolve::{GBufferRow, RowStaging, resolve_row};
+use crate::resolve::{RowStaging, resolve_band};
 use crate::setup::{ClippedPiece, Plane, SetupBatch, SetupContext};
 use crate::store::{self, Stores};
 use crate::threads;
@@ -166,19 +166,13 @@ fn raster_and_resolve(
 ) {
     let grid = bins.grid;
     let init = <(Vec<TileScratch>, RowStaging)>::default;
-    out.for_each_band(grid.width, TILE_H, init, |tile_row, (tiles, stage), mut band| {
+    out.for_each_band(grid.width, TILE_H, init, |tile_row, (tiles, stage), band| {
         tiles.resize_with(grid.cols, TileScratch::default);
-        let mut rows = (0, 0);
         for (tile_col, tile) in tiles.iter_mut().enumerate() {
-            let cols;
-            (rows, cols) = grid.tile_rect(tile_row, tile_col);
+            let (rows, cols) = grid.tile_rect(tile_row, tile_col);
             raster_tile(rows, cols, bins.bin(tile_row, tile_col), batches, tile, simd);
         }
-        for row in rows.0..=rows.1 {
-            let local = (row - rows.0) as usize;
-            let row_out = GBufferRow::in_band(&mut band, grid.width, local, (0, grid.width as i64 - 1));
-            resolve_row(row, local, tiles, batches, stage, row_out, simd, stores);
-        }
+        resolve_band((tile_row * TILE_H) as i64, tiles, batches, stage, band, grid.width, simd, stores);
         store::fence();
     });
 }

@@ -31,6 +31,17 @@ pub struct GBufferRow<'a> {
 }
 
 impl<'a> GBufferRow<'a> {
+    /// The rows of `band`, a band of output planes `width` wide, top to bottom.
+    pub fn rows_of(band: GBufferMut<'a>, width: usize) -> impl Iterator<Item = GBufferRow<'a>> {
+        let GBufferMut { tri_id, bary, depth, w } = band;
+        tri_id
+            .chunks_mut(width)
+            .zip(bary.chunks_mut(width))
+            .zip(depth.chunks_mut(width))
+            .zip(w.chunks_mut(width))
+            .map(|(((tri_id, bary), depth), w)| GBufferRow { tri_id, bary, depth, w })
+    }
+
     /// Columns `cols.0..=cols.1` of row `local_row` of `band`, a band of output planes `width`
     /// wide (the slices a worker owns).
     pub fn in_band(band: &'a mut GBufferMut<'_>, width: usize, local_row: usize, cols: (i64, i64)) -> Self {
@@ -44,65 +55,105 @@ impl<'a> GBufferRow<'a> {
     }
 }
 
-/// Writes image row `row` of the G-buffer into `out` (the whole row). `tiles` are the band's
-/// tiles, left to right, rastered by `raster::raster_tile`; `local` is the row within them.
-/// The row is resolved into `stage` and then copied out in one sequential stream per plane:
-/// memory takes long runs of stores much faster than the 256-byte pieces a tile row would
-/// write to each plane (measured: 2.7x for a 4K G-buffer).
+/// Resolves a band of image rows into `band` (its planes, `width` pixels a row, starting at image
+/// row `first_row`). `tiles` are the band's tiles, left to right, rastered by
+/// `raster::raster_tile`.
+///
+/// Each row is resolved into a staging row, then copied to the image in one sequential stream
+/// per plane: memory takes long runs of stores much faster than pieces of the four planes in
+/// turn (measured on a 4K G-buffer: 8.3 ms against 23-28 ms for 256-byte pieces, whether of a
+/// tile row or of consecutive tiles along a row). The copy of a row is spread over the
+/// resolving of the next one (a slice of it after each tile), so that its streaming stores
+/// drain to memory under the arithmetic instead of after it; two staging rows alternate.
 #[allow(clippy::too_many_arguments)]
-pub fn resolve_row(
-    row: i64,
-    local: usize,
+pub fn resolve_band(
+    first_row: i64,
     tiles: &[TileScratch],
     batches: &[SetupBatch],
     stage: &mut RowStaging,
-    out: GBufferRow<'_>,
+    band: GBufferMut<'_>,
+    width: usize,
     simd: bool,
     stores: Stores,
 ) {
     #[cfg(target_arch = "x86_64")]
     if simd && crate::simd::avx2_available() {
         // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        unsafe { resolve_row_avx2(row, local, tiles, batches, stage, out, stores) };
+        unsafe { resolve_band_avx2(first_row, tiles, batches, stage, band, width, stores) };
         return;
     }
-    resolve_row_generic::<false>(row, local, tiles, batches, stage, out, stores);
+    resolve_band_generic::<false>(first_row, tiles, batches, stage, band, width, stores);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
-fn resolve_row_avx2(
-    row: i64,
-    local: usize,
+fn resolve_band_avx2(
+    first_row: i64,
     tiles: &[TileScratch],
     batches: &[SetupBatch],
     stage: &mut RowStaging,
-    out: GBufferRow<'_>,
+    band: GBufferMut<'_>,
+    width: usize,
     stores: Stores,
 ) {
-    resolve_row_generic::<true>(row, local, tiles, batches, stage, out, stores);
+    resolve_band_generic::<true>(first_row, tiles, batches, stage, band, width, stores);
 }
 
 /// `AVX2`: whether the CPU has AVX2 (the caller is compiled for it), so that runs can take the
 /// hand-vectorized kernel.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn resolve_row_generic<const AVX2: bool>(
+fn resolve_band_generic<const AVX2: bool>(
+    first_row: i64,
+    tiles: &[TileScratch],
+    batches: &[SetupBatch],
+    stage: &mut RowStaging,
+    band: GBufferMut<'_>,
+    width: usize,
+    stores: Stores,
+) {
+    let RowStaging { rows: [even, odd], weights } = stage;
+    even.resize(width);
+    odd.resize(width);
+    let mut previous = None;
+    let mut local = 0;
+    for image_row in GBufferRow::rows_of(band, width) {
+        let (current, staged_before) = if local % 2 == 0 { (&mut *even, &*odd) } else { (&mut *odd, &*even) };
+        let mut drain = previous.take().map(|dst| Drain::new(dst, staged_before));
+        resolve_row::<AVX2>(first_row + local as i64, local, tiles, batches, current, weights, drain.as_mut(), stores);
+        if let Some(drain) = drain.as_mut() {
+            drain.advance(usize::MAX, stores);
+        }
+        previous = Some(image_row);
+        local += 1;
+    }
+    if let Some(dst) = previous {
+        let last = if (local - 1) % 2 == 0 { &*even } else { &*odd };
+        Drain::new(dst, last).advance(usize::MAX, stores);
+    }
+}
+
+/// Resolves image row `row` (row `local` of the band's `tiles`) into `staged`, and copies a
+/// slice of `drain` after each tile.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn resolve_row<const AVX2: bool>(
     row: i64,
     local: usize,
     tiles: &[TileScratch],
     batches: &[SetupBatch],
-    stage: &mut RowStaging,
-    image: GBufferRow<'_>,
+    staged: &mut StagedRow,
+    weights: &mut Weights,
+    mut drain: Option<&mut Drain<'_>>,
     stores: Stores,
 ) {
-    let width = image.w.len();
-    stage.resize(width);
+    let width = staged.w.len();
+    let slice = drain.as_ref().map_or(0, |d| d.bytes().div_ceil(tiles.len()));
     for (tile_col, tile) in tiles.iter().enumerate() {
         let first = tile_col * TILE_W;
         let n = TILE_W.min(width - first);
-        let (mut out, weights) = stage.span(first..first + n);
+        let mut out = staged.span(first..first + n);
         let first_col = first as i64;
         match tile.sole {
             Some(sole) => {
@@ -130,11 +181,57 @@ fn resolve_row_generic<const AVX2: bool>(
                 }
             }
         }
+        if let Some(drain) = drain.as_deref_mut() {
+            drain.advance(slice, stores);
+        }
     }
-    stores.copy(image.tri_id, &stage.tri_id);
-    stores.copy(image.bary, &stage.bary);
-    stores.copy(image.depth, &stage.depth);
-    stores.copy(image.w, &stage.w);
+}
+
+/// A staged row on its way to its place in the image, copied a slice at a time, plane after
+/// plane (each plane one sequential stream).
+struct Drain<'a> {
+    /// `(destination, source)` bytes of each plane.
+    planes: [(&'a mut [u8], &'a [u8]); 4],
+    plane: usize,
+    offset: usize,
+}
+
+impl<'a> Drain<'a> {
+    fn new(dst: GBufferRow<'a>, src: &'a StagedRow) -> Self {
+        let planes = [
+            (bytemuck::cast_slice_mut(dst.tri_id), bytemuck::cast_slice(&src.tri_id)),
+            (bytemuck::cast_slice_mut(dst.bary), bytemuck::cast_slice(&src.bary)),
+            (bytemuck::cast_slice_mut(dst.depth), bytemuck::cast_slice(&src.depth)),
+            (bytemuck::cast_slice_mut(dst.w), bytemuck::cast_slice(&src.w)),
+        ];
+        Drain { planes, plane: 0, offset: 0 }
+    }
+
+    /// The bytes of the whole row.
+    fn bytes(&self) -> usize {
+        self.planes.iter().map(|(dst, _)| dst.len()).sum()
+    }
+
+    /// Copies at least `bytes` more, or all that is left; slices end on 64-byte boundaries of
+    /// the destination, so that streaming stores write whole cache lines.
+    fn advance(&mut self, mut bytes: usize, stores: Stores) {
+        while bytes > 0 && self.plane < self.planes.len() {
+            let (dst, src) = &mut self.planes[self.plane];
+            let (len, start) = (dst.len(), self.offset);
+            let mut end = start.saturating_add(bytes).min(len);
+            if end < len {
+                let addr = dst.as_ptr() as usize;
+                end = ((addr + end).next_multiple_of(64) - addr).min(len);
+            }
+            stores.copy(&mut dst[start..end], &src[start..end]);
+            bytes = bytes.saturating_sub(end - start);
+            self.offset = end;
+            if end == len {
+                self.plane += 1;
+                self.offset = 0;
+            }
+        }
+    }
 }
 
 /// Empties `run` of `out`.
@@ -291,15 +388,22 @@ fn blank_unresolvable(out: &mut GBufferRow<'_>, run: std::ops::Range<usize>) {
     }
 }
 
-/// One image row of output, resolved before it is copied to the image; kept by each worker.
+/// The staging of [`resolve_band`], kept by each worker: two rows (one being resolved while the
+/// other drains to the image) and the run scratch.
 pub struct RowStaging {
+    rows: [StagedRow; 2],
+    /// Scratch of `resolve_run` (kept here: zeroing it for each run of a dense mesh's two or
+    /// three pixels cost more than the run).
+    weights: Box<Weights>,
+}
+
+/// One image row of output, resolved before it is copied to the image.
+#[derive(Default)]
+struct StagedRow {
     tri_id: Vec<i32>,
     bary: Vec<[f32; 3]>,
     depth: Vec<f32>,
     w: Vec<f32>,
-    /// Scratch of `resolve_run` (kept here: zeroing it for each run of a dense mesh's two or
-    /// three pixels cost more than the run).
-    weights: Box<Weights>,
 }
 
 /// Per weight, one value per pixel of a run.
@@ -307,11 +411,11 @@ type Weights = [[f32; TILE_W]; 3];
 
 impl Default for RowStaging {
     fn default() -> Self {
-        RowStaging { tri_id: Vec::new(), bary: Vec::new(), depth: Vec::new(), w: Vec::new(), weights: Box::new([[0.0; TILE_W]; 3]) }
+        RowStaging { rows: Default::default(), weights: Box::new([[0.0; TILE_W]; 3]) }
     }
 }
 
-impl RowStaging {
+impl StagedRow {
     fn resize(&mut self, width: usize) {
         self.tri_id.resize(width, 0);
         self.bary.resize(width, [0.0; 3]);
@@ -319,14 +423,13 @@ impl RowStaging {
         self.w.resize(width, 0.0);
     }
 
-    /// Columns `cols` of the staged row, and the run scratch.
-    fn span(&mut self, cols: std::ops::Range<usize>) -> (GBufferRow<'_>, &mut Weights) {
-        let row = GBufferRow {
+    /// Columns `cols` of the staged row.
+    fn span(&mut self, cols: std::ops::Range<usize>) -> GBufferRow<'_> {
+        GBufferRow {
             tri_id: &mut self.tri_id[cols.clone()],
             bary: &mut self.bary[cols.clone()],
             depth: &mut self.depth[cols.clone()],
             w: &mut self.w[cols],
-        };
-        (row, &mut self.weights)
+        }
     }
 }

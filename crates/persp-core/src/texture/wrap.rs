@@ -87,6 +87,30 @@ impl Wrap {
 /// `i mod period` in `0..period`.
 #[inline(always)]
 fn within_periods(i: i64, period: i64) -> i64 {
+    if period & (period - 1) == 0 {
+        // A power of two (most textures, and every small level): the low bits of i in two's
+        // complement are i mod period, for every i.
+        return i & (period - 1);
+    }
     let near = if i < 0 { i + period } else if i >= period { i - period } else { i };
     if (0..period).contains(&near) { near } else { i.rem_euclid(period) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn repeat_and_mirror_indices_match_euclidean_remainders() {
+        // Every period from 1 to 70 (powers of two take the bit-mask path), indices far out.
+        for n in 1..=70usize {
+            let p = n as i64;
+            for i in -5 * p - 3..5 * p + 3 {
+                assert_eq!(Wrap::Repeat.index(i, n), Some(i.rem_euclid(p) as usize), "repeat {i} of {n}");
+                let m = i.rem_euclid(2 * p);
+                let mirror = if m < p { m } else { 2 * p - 1 - m };
+                assert_eq!(Wrap::Mirror.index(i, n), Some(mirror as usize), "mirror {i} of {n}");
+            }
+        }
+    }
 }

@@ -1,7 +1,9 @@
-"""The persp side of the bench: the same scenes through ``persp.rasterize`` and ``persp.interpolate``.
+"""The persp side of the bench: the same scenes through ``persp.rasterize`` and ``persp.interpolate``
+(``persp.texture_fragments`` for S4's texture).
 
 A frame is what a user waits for: from the scene's numpy arrays to finished numpy arrays (the
-G-buffer, plus the interpolated attributes where the scene has them). Two ways:
+G-buffer, plus the interpolated attributes or the sampled texture where the scene has them).
+Two ways:
 
 * **fresh**: every frame allocates new outputs (and pays their page faults);
 * **reused**: ``rasterize(..., out=frags)`` renders into the previous frame's ``Fragments`` (and

@@ -12,6 +12,7 @@
 //! polygon, whose new corners carry the true attribute values at the cut (see
 //! [`TriangleData`](crate::TriangleData)). Empty pixels get 0.
 
+use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
@@ -20,7 +21,7 @@ use crate::error::{Error, Result};
 use crate::fragments::FragmentsRef;
 use crate::input::{VertexIndex, validate_indices_cow};
 use crate::setup::ClippedPiece;
-use crate::store::{self, Stores};
+use crate::store::{self, PiecewiseCopy, Stores};
 use crate::threads;
 
 /// How attributes vary across a triangle's image.
@@ -152,14 +153,11 @@ fn run<I: VertexIndex>(
         }
     };
     pool.install(|| match stores {
-        Stores::Cached => out.par_chunks_mut(width * c).enumerate().for_each(|(row, dst)| report(row, rows.fill(row, dst))),
+        Stores::Cached => out.par_chunks_mut(width * c).enumerate().for_each(|(row, dst)| report(row, rows.fill(row, 0..width, dst))),
         Stores::Streaming => {
-            out.par_chunks_mut(width * c).enumerate().for_each_init(
-                || vec![0.0f32; width * c],
-                |stage, (row, dst)| {
-                    report(row, rows.fill(row, stage));
-                    stores.copy(dst, stage);
-                },
+            out.par_chunks_mut(BAND_ROWS * width * c).enumerate().for_each_init(
+                <[Vec<f32>; 2]>::default,
+                |stages, (band, dst)| rows.fill_band(band * BAND_ROWS, dst, stages, report),
             );
             store::fence();
         }
@@ -177,6 +175,12 @@ fn run<I: VertexIndex>(
     }
 }
 
+/// Rows a worker takes at a time in reused outputs (its rows' copies overlap the next row's work).
+const BAND_ROWS: usize = 16;
+
+/// Columns computed between two slices of the previous row's copy.
+const SEGMENT: usize = 256;
+
 /// What every output row is computed from.
 struct Rows<'a> {
     frags: FragmentsRef<'a>,
@@ -186,52 +190,89 @@ struct Rows<'a> {
 }
 
 impl Rows<'_> {
-    /// Writes image row `row` (`width * channels` values) into `dst`; returns the first column
-    /// whose tri_id names no triangle (those pixels get 0).
-    fn fill(&self, row: usize, dst: &mut [f32]) -> Option<usize> {
+    /// Writes columns `cols` of image row `row` (`cols.len() * channels` values) into `dst`;
+    /// returns the first column whose tri_id names no triangle (those pixels get 0).
+    fn fill(&self, row: usize, cols: Range<usize>, dst: &mut [f32]) -> Option<usize> {
         #[cfg(target_arch = "x86_64")]
         if crate::simd::avx2_available() {
             // SAFETY: the CPU supports AVX2 (checked at run time just above).
-            return unsafe { self.fill_avx2(row, dst) };
+            return unsafe { self.fill_avx2(row, cols, dst) };
         }
-        self.fill_channels(row, dst)
+        self.fill_channels(row, cols, dst)
+    }
+
+    /// [`fill`](Self::fill) for whole rows of a band of `dst` into reused memory: each row goes
+    /// to a staging row, which is copied to `dst` with streaming stores a slice at a time while
+    /// the next row is computed (as `resolve::resolve_band` does); reports bad ids to `report`.
+    fn fill_band(&self, first_row: usize, dst: &mut [f32], stages: &mut [Vec<f32>; 2], report: impl Fn(usize, Option<usize>)) {
+        let width = self.frags.res.width();
+        let c = self.attr.channels;
+        let [even, odd] = stages;
+        even.resize(width * c, 0.0);
+        odd.resize(width * c, 0.0);
+        let mut previous: Option<&mut [f32]> = None;
+        let mut rows = 0;
+        for row_dst in dst.chunks_mut(width * c) {
+            let (current, staged_before) = if rows % 2 == 0 { (&mut *even, &*odd) } else { (&mut *odd, &*even) };
+            let mut drain = previous.take().map(|d| PiecewiseCopy::new(d, staged_before));
+            let slice = drain.as_ref().map_or(0, |d| d.remaining().div_ceil(width.div_ceil(SEGMENT)));
+            let mut bad = None;
+            for first in (0..width).step_by(SEGMENT) {
+                let cols = first..(first + SEGMENT).min(width);
+                bad = bad.or(self.fill(first_row + rows, cols.clone(), &mut current[cols.start * c..cols.end * c]));
+                if let Some(d) = drain.as_mut() {
+                    d.advance(slice, Stores::Streaming);
+                }
+            }
+            if let Some(d) = drain.as_mut() {
+                d.advance(usize::MAX, Stores::Streaming);
+            }
+            report(first_row + rows, bad);
+            previous = Some(row_dst);
+            rows += 1;
+        }
+        if let Some(d) = previous {
+            let last = if (rows - 1) % 2 == 0 { &*even } else { &*odd };
+            PiecewiseCopy::new(d, &last[..]).advance(usize::MAX, Stores::Streaming);
+        }
     }
 
     /// The same code compiled for AVX2 (no FMA, so the same bytes).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn fill_avx2(&self, row: usize, dst: &mut [f32]) -> Option<usize> {
-        self.fill_channels(row, dst)
+    fn fill_avx2(&self, row: usize, cols: Range<usize>, dst: &mut [f32]) -> Option<usize> {
+        self.fill_channels(row, cols, dst)
     }
 
     /// [`fill_row`](Self::fill_row) with the channel count a constant where it is 1 to 4, so that
     /// the per-pixel loop has no inner loop (the same arithmetic either way).
     #[inline(always)]
-    fn fill_channels(&self, row: usize, dst: &mut [f32]) -> Option<usize> {
+    fn fill_channels(&self, row: usize, cols: Range<usize>, dst: &mut [f32]) -> Option<usize> {
         match self.attr.channels {
-            1 => self.fill_row::<1>(row, dst),
-            2 => self.fill_row::<2>(row, dst),
-            3 => self.fill_row::<3>(row, dst),
-            4 => self.fill_row::<4>(row, dst),
-            _ => self.fill_row::<0>(row, dst),
+            1 => self.fill_row::<1>(row, cols, dst),
+            2 => self.fill_row::<2>(row, cols, dst),
+            3 => self.fill_row::<3>(row, cols, dst),
+            4 => self.fill_row::<4>(row, cols, dst),
+            _ => self.fill_row::<0>(row, cols, dst),
         }
     }
 
-    /// Fills one row; `C` is the channel count, or 0 for "`attr.channels`, not known until run time".
+    /// Fills columns `cols` of one row into `out` (which starts at column `cols.start`); `C` is
+    /// the channel count, or 0 for "`attr.channels`, not known until run time".
     #[inline(always)]
-    fn fill_row<const C: usize>(&self, row: usize, out_row: &mut [f32]) -> Option<usize> {
+    fn fill_row<const C: usize>(&self, row: usize, cols: Range<usize>, out: &mut [f32]) -> Option<usize> {
         let Rows { frags, tri, attr, mode } = *self;
         let width = frags.res.width();
         let c = if C == 0 { attr.channels } else { C };
-        let ids = &frags.tri_id[row * width..][..width];
-        let bary = &frags.bary[row * width..][..width];
+        let ids = &frags.tri_id[row * width..][..cols.end];
+        let bary = &frags.bary[row * width..][..cols.end];
         let mut first_bad = None;
         // Runs of pixels of one triangle share its three attribute rows.
-        let mut start = 0;
-        while start < width {
+        let mut start = cols.start;
+        while start < cols.end {
             let t = ids[start];
-            let end = start + ids[start..].iter().position(|&v| v != t).unwrap_or(width - start);
-            let values = &mut out_row[start * c..end * c];
+            let end = start + ids[start..].iter().position(|&v| v != t).unwrap_or(cols.end - start);
+            let values = &mut out[(start - cols.start) * c..(end - cols.start) * c];
             let run = start..end;
             start = end;
             if t < 0 || t as usize >= tri.len() {

@@ -20,7 +20,7 @@ use crate::binning::{BATCH_TRIANGLES, TILE_W};
 use crate::fragments::GBufferMut;
 use crate::raster::{EMPTY, TileScratch};
 use crate::setup::{Plane, SetupBatch};
-use crate::store::Stores;
+use crate::store::{PiecewiseCopy, Stores};
 
 /// One image row of the G-buffer, as slices of the output planes.
 pub struct GBufferRow<'a> {
@@ -190,45 +190,30 @@ fn resolve_row<const AVX2: bool>(
 /// A staged row on its way to its place in the image, copied a slice at a time, plane after
 /// plane (each plane one sequential stream).
 struct Drain<'a> {
-    /// `(destination, source)` bytes of each plane.
-    planes: [(&'a mut [u8], &'a [u8]); 4],
-    plane: usize,
-    offset: usize,
+    planes: [PiecewiseCopy<'a>; 4],
 }
 
 impl<'a> Drain<'a> {
     fn new(dst: GBufferRow<'a>, src: &'a StagedRow) -> Self {
         let planes = [
-            (bytemuck::cast_slice_mut(dst.tri_id), bytemuck::cast_slice(&src.tri_id)),
-            (bytemuck::cast_slice_mut(dst.bary), bytemuck::cast_slice(&src.bary)),
-            (bytemuck::cast_slice_mut(dst.depth), bytemuck::cast_slice(&src.depth)),
-            (bytemuck::cast_slice_mut(dst.w), bytemuck::cast_slice(&src.w)),
+            PiecewiseCopy::new(dst.tri_id, &src.tri_id),
+            PiecewiseCopy::new(dst.bary, &src.bary),
+            PiecewiseCopy::new(dst.depth, &src.depth),
+            PiecewiseCopy::new(dst.w, &src.w),
         ];
-        Drain { planes, plane: 0, offset: 0 }
+        Drain { planes }
     }
 
     /// The bytes of the whole row.
     fn bytes(&self) -> usize {
-        self.planes.iter().map(|(dst, _)| dst.len()).sum()
+        self.planes.iter().map(PiecewiseCopy::remaining).sum()
     }
 
-    /// Copies at least `bytes` more, or all that is left; slices end on 64-byte boundaries of
-    /// the destination, so that streaming stores write whole cache lines.
+    /// Copies at least `bytes` more, or all that is left.
     fn advance(&mut self, mut bytes: usize, stores: Stores) {
-        while bytes > 0 && self.plane < self.planes.len() {
-            let (dst, src) = &mut self.planes[self.plane];
-            let (len, start) = (dst.len(), self.offset);
-            let mut end = start.saturating_add(bytes).min(len);
-            if end < len {
-                let addr = dst.as_ptr() as usize;
-                end = ((addr + end).next_multiple_of(64) - addr).min(len);
-            }
-            stores.copy(&mut dst[start..end], &src[start..end]);
-            bytes = bytes.saturating_sub(end - start);
-            self.offset = end;
-            if end == len {
-                self.plane += 1;
-                self.offset = 0;
+        for plane in &mut self.planes {
+            while bytes > 0 && plane.remaining() > 0 {
+                bytes = bytes.saturating_sub(plane.advance(bytes, stores));
             }
         }
     }

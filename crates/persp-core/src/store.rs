@@ -27,6 +27,43 @@ impl Stores {
     }
 }
 
+/// A copy done a slice at a time, interleaved with the computing of what comes next, so that its
+/// streaming stores drain to memory under that arithmetic instead of stalling after it. Slices
+/// end on 64-byte boundaries of the destination, so that streaming stores write whole cache
+/// lines.
+pub struct PiecewiseCopy<'a> {
+    dst: &'a mut [u8],
+    src: &'a [u8],
+    done: usize,
+}
+
+impl<'a> PiecewiseCopy<'a> {
+    /// `src` into `dst` (same length).
+    pub fn new<T: bytemuck::Pod>(dst: &'a mut [T], src: &'a [T]) -> Self {
+        assert_eq!(dst.len(), src.len(), "PiecewiseCopy needs equal lengths");
+        PiecewiseCopy { dst: bytemuck::cast_slice_mut(dst), src: bytemuck::cast_slice(src), done: 0 }
+    }
+
+    /// The bytes not copied yet.
+    pub fn remaining(&self) -> usize {
+        self.dst.len() - self.done
+    }
+
+    /// Copies at least `bytes` more (rounded up to a line boundary), or what is left; returns
+    /// how many bytes it copied.
+    pub fn advance(&mut self, bytes: usize, stores: Stores) -> usize {
+        let (len, start) = (self.dst.len(), self.done);
+        let mut end = start.saturating_add(bytes).min(len);
+        if end < len {
+            let addr = self.dst.as_ptr() as usize;
+            end = ((addr + end).next_multiple_of(64) - addr).min(len);
+        }
+        stores.copy(&mut self.dst[start..end], &self.src[start..end]);
+        self.done = end;
+        end - start
+    }
+}
+
 /// Copies `src` into `dst` (same length), with non-temporal stores where the CPU has them.
 /// Call [`fence`] before the written memory is handed to another thread.
 #[inline]

@@ -145,3 +145,24 @@ fn flat_takes_the_first_corner() {
     }
     assert!(covered > 500);
 }
+
+#[test]
+fn reused_outputs_get_the_same_values_as_fresh_ones() {
+    // interpolate_into fills bands of rows through staging rows copied a slice at a time; the
+    // image is wider than one slice of columns and its height is no multiple of a band.
+    let res = Resolution::new(203, 700).unwrap();
+    let (pos, tri) = random_soup(&mut Rng::new(11), 400, 700.0 / 203.0);
+    let frags = render(&pos, &tri, res, CullMode::None, 2);
+    for channels in [1, 3, 4, 5] {
+        let attr: Vec<f32> = (0..pos.len() * channels).map(|i| (i as f32 * 0.37).sin()).collect();
+        let attr = Attributes::new(&attr, channels).unwrap();
+        for mode in [InterpMode::Perspective, InterpMode::Affine, InterpMode::Flat] {
+            let fresh = interpolate(frags.view(), &tri, attr, mode, Some(2)).unwrap();
+            assert!(fresh.iter().any(|&v| v != 0.0));
+            let mut reused = vec![f32::NAN; fresh.len()];
+            interpolate_into(frags.view(), &tri, attr, mode, Some(2), &mut reused).unwrap();
+            let same = fresh.iter().zip(&reused).all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "{channels} channels, {mode:?}: reused output differs");
+        }
+    }
+}

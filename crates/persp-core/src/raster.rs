@@ -376,8 +376,21 @@ unsafe fn depth_test8(
         let ip = scratch.id.as_mut_ptr().add(i).cast::<__m256i>();
         let d = _mm256_loadu_ps(dp);
         let nearer = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(z, d), _mm256_castsi256_ps(mask));
-        _mm256_storeu_ps(dp, _mm256_blendv_ps(d, z, nearer));
+        _mm256_storeu_ps(dp, opaque(_mm256_blendv_ps(d, z, nearer)));
         let ids = _mm256_castsi256_ps(_mm256_loadu_si256(ip));
-        _mm256_storeu_si256(ip, _mm256_castps_si256(_mm256_blendv_ps(ids, _mm256_castsi256_ps(winner), nearer)));
+        _mm256_storeu_si256(ip, _mm256_castps_si256(opaque(_mm256_blendv_ps(ids, _mm256_castsi256_ps(winner), nearer))));
     }
+}
+
+/// `v` itself, hidden from the optimizer. Without it LLVM turns "load, blend with the load,
+/// store to the same address" into a masked store (`vmaskmovps`), which AMD's Zen cores run at a
+/// fraction of a plain store's rate: it took 27% of S3's samples on a Zen 4 machine, where the
+/// plain load, blend and store are a few cycles.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn opaque(mut v: std::arch::x86_64::__m256) -> std::arch::x86_64::__m256 {
+    // SAFETY: an empty instruction string: the register is left as it is.
+    unsafe { std::arch::asm!("/* {0} */", inout(ymm_reg) v, options(pure, nomem, nostack, preserves_flags)) };
+    v
 }

@@ -206,7 +206,7 @@ def report(results: dict, args: argparse.Namespace) -> str:
             raster = median((p["reused"] or p["fresh"])["raster"])
             rows.append([str(t), f"{fms:.1f} ({name})", f"{f['bytes'] / fms / 1e6:.1f}", f"{raster:.1f}", f"{raster / fms:.2f}"])
         out += ["", f"Memory-write floor for S1-4K's G-buffer ({f['bytes'] / 1e6:.0f} MB, "
-                f"{floor.GBUFFER_BYTES_PER_PIXEL} B/px), pre-faulted:",
+                f"{floor.GBUFFER_BYTES_PER_PIXEL} B/px), pre-faulted, non-zero bytes (floor.py says why):",
                 table(["thr", "floor ms", "GB/s", "persp rasterize ms", "persp / floor"], rows, md)]
 
     rows = []

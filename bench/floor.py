@@ -6,6 +6,11 @@ measured on a pre-faulted buffer (so page faults are not counted) with numpy's `
 releases the GIL, so two threads each fill one half) and, where persp has it,
 ``persp._persp.stream_fill`` (Rust, GIL released). The bench takes the fastest median.
 
+The bytes written are not zero (:data:`FILL`), as a G-buffer's are not: on the AMD EPYC (Zen 4)
+virtual machine this was measured on, writing zeros ran at 55-80 GB/s and any other byte, or
+varying data, at 27 GB/s (a zero-line shortcut below the CPU), so a zero fill measured a floor
+no real output can reach.
+
 >>> res = measure(1 << 20, threads=2, frames=3)
 >>> sorted(res) == ["numpy fill"] or "persp stream_fill" in res
 True
@@ -21,13 +26,16 @@ import numpy as np
 
 GBUFFER_BYTES_PER_PIXEL = 4 + 12 + 4 + 4
 
+#: The byte the floor writes: anything but zero (module doc).
+FILL = 0x5A
+
 
 def _numpy_fill(buf: np.ndarray, threads: int) -> None:
     parts = np.array_split(buf, threads)
     if threads == 1:
-        parts[0].fill(0)
+        parts[0].fill(FILL)
         return
-    workers = [threading.Thread(target=p.fill, args=(0,)) for p in parts]
+    workers = [threading.Thread(target=p.fill, args=(FILL,)) for p in parts]
     for t in workers:
         t.start()
     for t in workers:
@@ -40,7 +48,7 @@ def _stream_fill():
         from persp._persp import stream_fill
     except ImportError:
         return None
-    return lambda buf, threads: stream_fill(buf, 0, threads)
+    return lambda buf, threads: stream_fill(buf, FILL, threads)
 
 
 def measure(nbytes: int, threads: int, frames: int) -> dict[str, list[float]]:

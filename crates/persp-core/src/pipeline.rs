@@ -10,7 +10,7 @@ use crate::error::Result;
 use crate::fragments::{TriangleData, Fragments, GBufferMut};
 use crate::input::{ClipMesh, CullMode, Resolution};
 use crate::raster::{TileScratch, raster_tile};
-use crate::resolve::{RowStaging, resolve_band};
+use crate::resolve::{RowStaging, StreamPattern, resolve_band};
 use crate::setup::{ClippedPiece, Plane, SetupBatch, SetupContext};
 use crate::store::{self, Stores};
 use crate::threads;
@@ -50,7 +50,7 @@ impl Default for RasterOptions {
 pub fn rasterize(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions) -> Result<Fragments> {
     let mut frags = Fragments::zeroed(res);
     let (out, triangles) = frags.split_mut();
-    render(mesh, res, opts, out, triangles, Stores::Cached)?;
+    render(mesh, res, opts, out, triangles, Stores::Cached, StreamPattern::StagedRows)?;
     Ok(frags)
 }
 
@@ -76,7 +76,7 @@ pub fn rasterize_into(
     out: GBufferMut,
     triangles: &mut TriangleData,
 ) -> Result<()> {
-    render(mesh, res, opts, out, triangles, Stores::Streaming)
+    render(mesh, res, opts, out, triangles, Stores::Streaming, StreamPattern::for_this_cpu())
 }
 
 fn render(
@@ -86,9 +86,10 @@ fn render(
     out: GBufferMut,
     triangles: &mut TriangleData,
     stores: Stores,
+    pattern: StreamPattern,
 ) -> Result<()> {
     out.check(res)?;
-    Workspace::with_cached(|ws| ws.run(mesh, res, opts, out, triangles, stores))
+    Workspace::with_cached(|ws| ws.run(mesh, res, opts, out, triangles, stores, pattern))
 }
 
 /// The working memory of one call (setup batches, pieces, bins), kept between calls so that
@@ -113,6 +114,7 @@ impl Workspace {
         out
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn run(
         &mut self,
         mesh: &ClipMesh,
@@ -121,6 +123,7 @@ impl Workspace {
         out: GBufferMut,
         triangles: &mut TriangleData,
         stores: Stores,
+        pattern: StreamPattern,
     ) -> Result<()> {
         let pool = threads::pool(threads::thread_count(opts.threads)?)?;
         pool.install(|| {
@@ -129,7 +132,7 @@ impl Workspace {
             let grid = TileGrid::new(res.width(), res.height());
             bin_pieces(grid, &self.batches, &mut self.staged, &mut self.bins);
             let bins = TileBins { grid, bins: &self.bins };
-            raster_and_resolve(&self.batches, &bins, out, opts.simd, stores);
+            raster_and_resolve(&self.batches, &bins, out, opts.simd, stores, pattern);
             self.clipped.clear();
             self.clipped.extend(self.batches.iter().flat_map(|b| b.clipped.iter().copied()));
             triangles.refill(mesh, res, &self.clipped);
@@ -163,6 +166,7 @@ fn raster_and_resolve(
     out: GBufferMut,
     simd: bool,
     stores: Stores,
+    pattern: StreamPattern,
 ) {
     let grid = bins.grid;
     let init = <(Vec<TileScratch>, RowStaging)>::default;
@@ -172,7 +176,66 @@ fn raster_and_resolve(
             let (rows, cols) = grid.tile_rect(tile_row, tile_col);
             raster_tile(rows, cols, bins.bin(tile_row, tile_col), batches, tile, simd);
         }
-        resolve_band((tile_row * TILE_H) as i64, tiles, batches, stage, band, grid.width, simd, stores);
+        resolve_band((tile_row * TILE_H) as i64, tiles, batches, stage, band, grid.width, simd, stores, pattern);
         store::fence();
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A ground plane receding to the horizon over the lower half (tiles it covers alone, tiles it
+    /// shares, empty tiles above), and small triangles scattered over the left half.
+    fn scene(aspect: f64) -> (Vec<[f32; 4]>, Vec<[u32; 3]>) {
+        let mut pos = vec![[-1.0, -1.0, 0.0, 1.0], [1.0, -1.0, 0.0, 1.0], [400.0, 0.1, 0.999, 400.0], [-400.0, 0.1, 0.999, 400.0]];
+        let mut tri = vec![[0u32, 1, 2], [0, 2, 3]];
+        let mut state = 7u32;
+        let mut next = || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 8) as f32 / (1 << 24) as f32 * 2.0 - 1.0
+        };
+        for _ in 0..40 {
+            let (x, y, z) = (next() * 0.5 - 0.5, next(), next() * 0.5);
+            let first = pos.len() as u32;
+            for (dx, dy) in [(0.0, 0.0), (0.08, 0.0), (0.0, 0.08 * aspect as f32)] {
+                pos.push([x + dx, y + dy, z, 1.0]);
+            }
+            tri.push([first, first + 1, first + 2]);
+        }
+        (pos, tri)
+    }
+
+    /// Reused buffers written with either streaming pattern hold the bytes a fresh render does,
+    /// with rows whose planes are 16-byte aligned (width a multiple of 4, which the in-place
+    /// writer takes) and rows that are not (which it leaves to the staged path).
+    #[test]
+    fn both_stream_patterns_write_the_bytes_of_a_fresh_render() {
+        for (h, w) in [(160, 512), (70, 250), (64, 196)] {
+            let res = Resolution::new(h, w).unwrap();
+            let (pos, tri) = scene(w as f64 / h as f64);
+            let mesh = ClipMesh::new(&pos, &tri).unwrap();
+            for simd in [false, true] {
+                let opts = RasterOptions { threads: Some(2), simd, ..Default::default() };
+                let fresh = rasterize(&mesh, res, &opts).unwrap();
+                assert!(fresh.tri_id.iter().filter(|&&t| t == 0 || t == 1).count() > (h * w / 4) as usize);
+                assert!(fresh.tri_id.iter().any(|&t| t > 1) && fresh.tri_id.contains(&-1));
+                for pattern in [StreamPattern::StagedRows, StreamPattern::InPlace] {
+                    let mut reused = fresh.clone();
+                    reused.tri_id.fill(5);
+                    reused.bary.fill([9.0; 3]);
+                    reused.depth.fill(-3.0);
+                    reused.w.fill(f32::NAN);
+                    let (out, triangles) = reused.split_mut();
+                    render(&mesh, res, &opts, out, triangles, Stores::Streaming, pattern).unwrap();
+                    let same = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+                    let what = format!("{h}x{w}, simd {simd}, {pattern:?}");
+                    assert_eq!(reused.tri_id, fresh.tri_id, "{what}: tri_id");
+                    assert!(same(reused.bary.as_flattened(), fresh.bary.as_flattened()), "{what}: bary");
+                    assert!(same(&reused.depth, &fresh.depth), "{what}: depth");
+                    assert!(same(&reused.w, &fresh.w), "{what}: w");
+                }
+            }
+        }
+    }
 }

@@ -18,3 +18,20 @@ pub fn avx2_available() -> bool {
         }
     })
 }
+
+/// Whether this CPU is an AMD one (where `resolve::StreamPattern` differs).
+pub fn cpu_is_amd() -> bool {
+    static AMD: OnceLock<bool> = OnceLock::new();
+    *AMD.get_or_init(|| {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let id = std::arch::x86_64::__cpuid(0);
+            // The vendor string, 12 bytes in EBX, EDX, ECX: "AuthenticAMD".
+            [id.ebx, id.edx, id.ecx] == [0x6874_7541, 0x6974_6e65, 0x444d_4163]
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    })
+}

@@ -272,25 +272,37 @@ fn resolve_band_in_place(
     staged.resize(TILE_W);
     for (local, mut image_row) in GBufferRow::rows_of(band, width).enumerate() {
         let row = first_row + local as i64;
-        for (tile_col, tile) in tiles.iter().enumerate() {
+        let mut staged_tile = |tile_col: usize, image_row: &mut GBufferRow<'_>| {
             let first = tile_col * TILE_W;
             let n = TILE_W.min(width - first);
-            let mut dst = image_row.span(first..first + n);
-            if let Some(sole) = tile.sole
-                && sole_row_in_place(sole, row, first, batches, &mut dst)
-            {
-                continue;
-            }
             let mut out = staged.span(0..n);
-            resolve_tile_row::<true>(tile, local, row, first, batches, &mut out, weights);
-            dst.copy_from(&out, Stores::Streaming);
+            resolve_tile_row::<true>(&tiles[tile_col], local, row, first, batches, &mut out, weights);
+            image_row.span(first..first + n).copy_from(&out, Stores::Streaming);
+        };
+        let mut tile_col = 0;
+        while tile_col < tiles.len() {
+            let Some(sole) = tiles[tile_col].sole else {
+                staged_tile(tile_col, &mut image_row);
+                tile_col += 1;
+                continue;
+            };
+            // The tiles after it that the same piece covers alone continue its run of the row.
+            let same = |t: &TileScratch| t.sole.is_some_and(|s| s.id == sole.id && s.depth == sole.depth);
+            let tiles_in_run = 1 + tiles[tile_col + 1..].iter().take_while(|t| same(t)).count();
+            let (first, end) = (tile_col * TILE_W, ((tile_col + tiles_in_run) * TILE_W).min(width));
+            if !sole_row_in_place(sole, row, first, batches, &mut image_row.span(first..end)) {
+                for t in tile_col..tile_col + tiles_in_run {
+                    staged_tile(t, &mut image_row);
+                }
+            }
+            tile_col += tiles_in_run;
         }
     }
 }
 
-/// Writes one row of a tile that `sole` covers wholly into `dst` (from image column
+/// Writes a row of the tiles that `sole` covers wholly into `dst` (from image column
 /// `first_col`), four pixels a step: the values of [`resolve_tile_row`], computed by the same
-/// operations ([`Plane::at`] for the depth, [`weights4`] for the rest), stored with
+/// operations ([`Plane::at`] for the depth, [`Weights4`] for the rest), stored with
 /// non-temporal stores. Writes nothing and returns false where it cannot: a row whose width is
 /// not a multiple of 4 or whose planes are not 16-byte aligned there. Returns false too, having
 /// written, if some pixel is [`unresolvable`]; the caller then writes the row over.
@@ -590,7 +602,8 @@ fn run_resolvable(planes: &[Plane; 3], row_parts: [f64; 3], first: f64, last: f6
     };
     let ((q0, s0, m0), (q1, s1, m1)) = (end(first), end(last));
     let floor = (1e-6 * m0.max(m1)).max(1e-30);
-    let weights_inside = |q: [f64; 3], s: f64| q.iter().all(|&q| (-1.0 + MARGIN..=2.0 - MARGIN).contains(&(q / s)));
+    // -1 + MARGIN <= q / s <= 2 - MARGIN, for s > 0 (tested first).
+    let weights_inside = |q: [f64; 3], s: f64| q.iter().all(|&q| ((-1.0 + MARGIN) * s..=(2.0 - MARGIN) * s).contains(&q));
     // Written so that NaN anywhere fails.
     s0 > floor && s1 > floor && weights_inside(q0, s0) && weights_inside(q1, s1)
 }

@@ -37,10 +37,13 @@ pub struct TileScratch {
     /// Set by [`raster_tile`] when one piece covers the whole tile; `depth` and `id` are then
     /// not written.
     pub sole: Option<SolePiece>,
+    /// Set by [`raster_tile`] when no piece touches the tile (every pixel empty); `depth` and
+    /// `id` are then not written either.
+    pub empty: bool,
 }
 
 /// The one piece of a tile that it covers wholly, alone in the tile's bin.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolePiece {
     /// The triangle the piece belongs to.
     pub id: u32,
@@ -54,6 +57,7 @@ impl Default for TileScratch {
             depth: Box::new([f32::INFINITY; SCRATCH]),
             id: Box::new([EMPTY; SCRATCH]),
             sole: None,
+            empty: false,
         }
     }
 }
@@ -67,7 +71,7 @@ impl TileScratch {
 }
 
 /// Rasterizes the pieces of `bin` into the tile spanning inclusive `rows` and `cols`, or records
-/// the [`SolePiece`] that covers it.
+/// the [`SolePiece`] that covers it, or that nothing does.
 pub fn raster_tile(
     rows: (i64, i64),
     cols: (i64, i64),
@@ -76,8 +80,9 @@ pub fn raster_tile(
     scratch: &mut TileScratch,
     simd: bool,
 ) {
+    scratch.empty = bin.is_empty();
     scratch.sole = sole_piece(rows, cols, bin, batches);
-    if scratch.sole.is_none() {
+    if !scratch.empty && scratch.sole.is_none() {
         scratch.clear();
         raster_tile_over(rows, cols, bin, batches, scratch, simd);
     }

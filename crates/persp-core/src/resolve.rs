@@ -226,6 +226,9 @@ fn resolve_tile_row<const AVX2: bool>(
 ) {
     let n = out.w.len();
     let first_col = first_col as i64;
+    if tile.empty {
+        return clear(out, 0..n);
+    }
     match tile.sole {
         Some(sole) => {
             let row_part = sole.depth.row_part(row as f64);
@@ -281,16 +284,21 @@ fn resolve_band_in_place(
         };
         let mut tile_col = 0;
         while tile_col < tiles.len() {
-            let Some(sole) = tiles[tile_col].sole else {
+            let Some(run) = InPlaceRun::of(&tiles[tile_col]) else {
                 staged_tile(tile_col, &mut image_row);
                 tile_col += 1;
                 continue;
             };
-            // The tiles after it that the same piece covers alone continue its run of the row.
-            let same = |t: &TileScratch| t.sole.is_some_and(|s| s.id == sole.id && s.depth == sole.depth);
-            let tiles_in_run = 1 + tiles[tile_col + 1..].iter().take_while(|t| same(t)).count();
+            // The tiles after it of the same kind (empty, or the same piece alone) continue
+            // its run of the row.
+            let tiles_in_run = 1 + tiles[tile_col + 1..].iter().take_while(|t| InPlaceRun::of(t) == Some(run)).count();
             let (first, end) = (tile_col * TILE_W, ((tile_col + tiles_in_run) * TILE_W).min(width));
-            if !sole_row_in_place(sole, row, first, batches, &mut image_row.span(first..end)) {
+            let mut dst = image_row.span(first..end);
+            let written = match run {
+                InPlaceRun::Empty => empty_row_in_place(&mut dst),
+                InPlaceRun::Sole(sole) => sole_row_in_place(sole, row, first, batches, &mut dst),
+            };
+            if !written {
                 for t in tile_col..tile_col + tiles_in_run {
                     staged_tile(t, &mut image_row);
                 }
@@ -300,19 +308,63 @@ fn resolve_band_in_place(
     }
 }
 
+/// A tile whose rows [`resolve_band_in_place`] writes straight from registers.
+#[derive(Clone, Copy, PartialEq)]
+enum InPlaceRun {
+    Empty,
+    Sole(SolePiece),
+}
+
+impl InPlaceRun {
+    fn of(tile: &TileScratch) -> Option<InPlaceRun> {
+        if tile.empty { Some(InPlaceRun::Empty) } else { tile.sole.map(InPlaceRun::Sole) }
+    }
+}
+
+/// Whether the in-place writers can take `dst`: a multiple of 4 pixels wide, and every plane
+/// 16-byte aligned at its start (and so at every 4th pixel), as streaming stores need.
+fn streamable(dst: &GBufferRow<'_>) -> bool {
+    let aligned = |p: *const u8| (p as usize).is_multiple_of(16);
+    let planes = [dst.tri_id.as_ptr().cast(), dst.bary.as_ptr().cast(), dst.depth.as_ptr().cast(), dst.w.as_ptr().cast()];
+    dst.w.len().is_multiple_of(4) && planes.into_iter().all(aligned)
+}
+
+/// Writes `dst` empty ([`clear`]'s values) with streaming stores, if it is [`streamable`];
+/// returns whether it did.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn empty_row_in_place(dst: &mut GBufferRow<'_>) -> bool {
+    use std::arch::x86_64::*;
+    if !streamable(dst) {
+        return false;
+    }
+    let (ids, zero, inf) = (_mm_castsi128_ps(_mm_set1_epi32(-1)), _mm_setzero_ps(), _mm_set1_ps(f32::INFINITY));
+    for i in (0..dst.w.len()).step_by(4) {
+        // SAFETY: as in `stream_sole_row`: i + 4 <= the planes' length, 16-byte aligned there.
+        unsafe {
+            _mm_stream_ps(dst.tri_id.as_mut_ptr().add(i).cast(), ids);
+            let b = dst.bary.as_mut_ptr().add(i).cast::<f32>();
+            for j in 0..3 {
+                _mm_stream_ps(b.add(4 * j), zero);
+            }
+            _mm_stream_ps(dst.depth.as_mut_ptr().add(i), inf);
+            _mm_stream_ps(dst.w.as_mut_ptr().add(i), inf);
+        }
+    }
+    true
+}
+
 /// Writes a row of the tiles that `sole` covers wholly into `dst` (from image column
 /// `first_col`), four pixels a step: the values of [`resolve_tile_row`], computed by the same
 /// operations ([`Plane::at`] for the depth, [`Weights4`] for the rest), stored with
-/// non-temporal stores. Writes nothing and returns false where it cannot: a row whose width is
-/// not a multiple of 4 or whose planes are not 16-byte aligned there. Returns false too, having
+/// non-temporal stores. Writes nothing and returns false where it cannot (`dst` not
+/// [`streamable`]). Returns false too, having
 /// written, if some pixel is [`unresolvable`]; the caller then writes the row over.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn sole_row_in_place(sole: SolePiece, row: i64, first_col: usize, batches: &[SetupBatch], dst: &mut GBufferRow<'_>) -> bool {
     let n = dst.w.len();
-    let aligned = |p: *const u8| (p as usize).is_multiple_of(16);
-    let dsts = [dst.tri_id.as_ptr().cast(), dst.bary.as_ptr().cast(), dst.depth.as_ptr().cast(), dst.w.as_ptr().cast()];
-    if !n.is_multiple_of(4) || !dsts.into_iter().all(aligned) {
+    if !streamable(dst) {
         return false;
     }
     let id = sole.id as usize;

@@ -336,25 +336,28 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Sam
         let (n, w, h) = (uv.len(), self.tex.width(), self.tex.height());
         // Plain arrays of small values: a struct per sample here costs store-forwarding stalls.
         let mut lods = [Blend::LEVEL_0; BATCH];
-        let mut axes = [(1u32, [0.0f64; 2]); BATCH]; // anisotropic probes and major axis
-        if let Some((dx, dy)) = derivatives {
-            match self.filter.get() {
-                Filter::Nearest | Filter::Bilinear => {}
-                Filter::Trilinear => {
-                    for ((lod, dx), dy) in lods[..n].iter_mut().zip(dx).zip(dy) {
-                        *lod = Blend::of(isotropic_lod(*dx, *dy, w, h));
-                    }
-                }
-                Filter::Anisotropic => {
-                    for (((lod, axis), dx), dy) in lods[..n].iter_mut().zip(&mut axes).zip(dx).zip(dy) {
-                        let f = anisotropic_footprint(*dx, *dy, w, h, self.max_anisotropy);
-                        (*lod, *axis) = (Blend::of(f.lod), (f.probes, f.major));
-                    }
+        match (derivatives, self.filter.get()) {
+            (Some((dx, dy)), Filter::Trilinear) => {
+                for ((lod, dx), dy) in lods[..n].iter_mut().zip(dx).zip(dy) {
+                    *lod = Blend::of(isotropic_lod(*dx, *dy, w, h));
                 }
             }
+            (Some((dx, dy)), Filter::Anisotropic) => {
+                // Probes and major axis: only this filter fills (and pays for) them.
+                let mut axes = [(1u32, [0.0f64; 2]); BATCH];
+                for (((lod, axis), dx), dy) in lods[..n].iter_mut().zip(&mut axes).zip(dx).zip(dy) {
+                    let f = anisotropic_footprint(*dx, *dy, w, h, self.max_anisotropy);
+                    (*lod, *axis) = (Blend::of(f.lod), (f.probes, f.major));
+                }
+                for (((texel, uv), lod), axis) in out.chunks_exact_mut(C).zip(uv).zip(lods).zip(axes) {
+                    texel.copy_from_slice(&self.filtered(*uv, lod, axis));
+                }
+                return;
+            }
+            _ => {}
         }
-        for (((texel, uv), lod), axis) in out.chunks_exact_mut(C).zip(uv).zip(lods).zip(axes) {
-            texel.copy_from_slice(&self.filtered(*uv, lod, axis));
+        for ((texel, uv), lod) in out.chunks_exact_mut(C).zip(uv).zip(lods) {
+            texel.copy_from_slice(&self.filtered(*uv, lod, (1, [0.0; 2])));
         }
     }
 }

@@ -28,10 +28,12 @@ use crate::store::{self, PiecewiseCopy, Stores};
 ///
 /// - on an Intel Xeon (2 cores), resolving into tile-row pieces of the four planes took 23-28 ms
 ///   against 8.3 ms for rows staged and copied as long runs of each plane;
-/// - on an AMD EPYC (Zen 4, 2 cores), writing in place took 21 ms at 1 thread against 37 ms
-///   staged (15 against 21 ms at 2 threads): there four interleaved streams of 16-byte stores
-///   write as fast as one (27 GB/s, the machine's floor), and a staged row's copy, a burst of
-///   stores at the memory's pace, stalls the arithmetic instead of running under it.
+/// - on an AMD EPYC (Zen 4, 2 cores), writing in place took 18.7 ms at 1 thread against 27.7 ms
+///   staged (11.1 against 16.2 ms at 2 threads, medians of 12 frames interleaved in one run):
+///   there four interleaved streams of 16-byte stores write as fast as one (26 GB/s, the
+///   machine's floor), and a staged row's copy, a burst of stores at the memory's pace, stalls
+///   the arithmetic instead of running under it. S3 (100k small triangles, few wholly covered
+///   tiles) took the same time either way.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StreamPattern {
     /// Each image row staged, then copied one sequential stream per plane.

@@ -176,7 +176,7 @@ def report(results: dict, args: argparse.Namespace) -> str:
                "persp has it, else 'fresh'; llvmpipe includes upload and readback.")
     out.append("'persp raster' is the rasterize part of the ratio's persp column (the rest is interpolate); "
                "'ratio of mins' is the less load-sensitive ratio of the fastest frames; "
-               "'load' is the 1-minute load average when the case started.")
+               "'load' is the 1-minute load average when the case started (the bench's own threads included).")
     out.append(table(["scene", "thr", "persp reused", "persp fresh", "persp raster", "llvmpipe", "llvmpipe no readback",
                       "persp/llvmpipe", "ratio of mins", "persp Mtri/s", "persp Mfrag/s", "load"], rows, md))
 
@@ -227,8 +227,8 @@ def report(results: dict, args: argparse.Namespace) -> str:
     interp = [r["interpolate"] for r in reuse if "interpolate" in r]
     out.append(f"persp out=: rasterize {'yes' if all(r['rasterize'] for r in reuse) else 'no'}, "
                f"interpolate {'yes' if interp and all(interp) else 'no (a new array each frame)'}.")
-    out.append(f"Load average at the end: {load_average():.2f} (on this 2-core machine, above ~0.5 means "
-               "something else was running and the numbers are noisy).")
+    out.append(f"Load average at the end: {load_average():.2f} (it counts the bench itself, up to one per "
+               "thread it ran; more than that means something else was running and the numbers are noisy).")
     return "\n".join(out)
 
 

@@ -4,7 +4,9 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::input::{ClipMesh, Resolution};
+use std::borrow::Cow;
+
+use crate::input::{ClipMesh, Resolution, VertexIndex, validate_indices_cow};
 use crate::viewport::Viewport;
 use crate::setup::{ClippedPiece, WeightPlanes};
 
@@ -161,6 +163,41 @@ pub struct FragmentsRef<'a> {
     pub tri_id: &'a [i32],
     pub bary: &'a [[f32; 3]],
     pub triangles: &'a TriangleData,
+}
+
+impl FragmentsRef<'_> {
+    /// `tri` as u32 corners, checked for what reads the G-buffer with per-vertex data `arg` of
+    /// `vertices` rows: every index names a row (else `arg` is what is short: the same `tri` was
+    /// rasterized), and there are as many triangles as were rasterized.
+    pub(crate) fn rasterized_triangles<'t, I: VertexIndex>(
+        &self,
+        arg: &'static str,
+        tri: &'t [[I; 3]],
+        vertices: usize,
+    ) -> Result<Cow<'t, [[u32; 3]]>> {
+        let tri = validate_indices_cow(arg, "triangle", tri, vertices)?;
+        let triangles = self.triangles.count();
+        if tri.len() != triangles {
+            return Err(Error::Shape {
+                arg: "tri",
+                expected: format!("the {triangles} triangles that were rasterized"),
+                got: format!("{} triangles", tri.len()),
+            });
+        }
+        Ok(tri)
+    }
+
+    /// The error for pixel `p`, whose `tri_id` names no triangle.
+    pub(crate) fn bad_tri_id(&self, p: usize) -> Error {
+        Error::IndexOutOfRange {
+            arg: "frags.tri_id",
+            what: "pixel",
+            element: p,
+            target: "triangle",
+            index: self.tri_id[p] as i64,
+            count: self.triangles.count(),
+        }
+    }
 }
 
 impl Fragments {

@@ -19,7 +19,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::fragments::FragmentsRef;
-use crate::input::{VertexIndex, validate_indices_cow};
+use crate::input::VertexIndex;
 use crate::setup::ClippedPiece;
 use crate::store::{self, PiecewiseCopy, Stores};
 use crate::threads;
@@ -125,16 +125,7 @@ fn run<I: VertexIndex>(
     out: &mut [f32],
     stores: Stores,
 ) -> Result<()> {
-    // Indices beyond `attr`'s rows: `attr` is what is short (the same `tri` was rasterized).
-    let tri = validate_indices_cow("attr", "triangle", tri, attr.vertices())?;
-    let triangles = frags.triangles.count();
-    if tri.len() != triangles {
-        return Err(Error::Shape {
-            arg: "tri",
-            expected: format!("the {triangles} triangles that were rasterized"),
-            got: format!("{} triangles", tri.len()),
-        });
-    }
+    let tri = frags.rasterized_triangles("attr", tri, attr.vertices())?;
     let (width, c) = (frags.res.width(), attr.channels);
     if out.len() != frags.res.pixels() * c {
         return Err(Error::Shape {
@@ -164,14 +155,7 @@ fn run<I: VertexIndex>(
     });
     match first_bad.into_inner() {
         usize::MAX => Ok(()),
-        p => Err(Error::IndexOutOfRange {
-            arg: "frags.tri_id",
-            what: "pixel",
-            element: p,
-            target: "triangle",
-            index: frags.tri_id[p] as i64,
-            count: triangles,
-        }),
+        p => Err(frags.bad_tri_id(p)),
     }
 }
 

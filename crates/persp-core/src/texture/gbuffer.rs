@@ -20,7 +20,7 @@ use super::{Sampler, Texture};
 use crate::derivatives::weight_gradients;
 use crate::error::{Error, Result};
 use crate::fragments::FragmentsRef;
-use crate::input::{VertexIndex, validate_indices_cow};
+use crate::input::VertexIndex;
 use crate::interpolate::{InterpMode, blend};
 use crate::store::{self, Stores};
 use crate::threads;
@@ -89,16 +89,7 @@ fn run<I: VertexIndex>(
 ) -> Result<()> {
     sampler.check()?;
     check_finite("uv", uv)?;
-    // Indices beyond `uv`'s rows: `uv` is what is short (the same `tri` was rasterized).
-    let tri = validate_indices_cow("uv", "triangle", tri, uv.len())?;
-    let triangles = frags.triangles.count();
-    if tri.len() != triangles {
-        return Err(Error::Shape {
-            arg: "tri",
-            expected: format!("the {triangles} triangles that were rasterized"),
-            got: format!("{} triangles", tri.len()),
-        });
-    }
+    let tri = frags.rasterized_triangles("uv", tri, uv.len())?;
     let (height, width, c) = (frags.res.height(), frags.res.width(), tex.channels());
     if out.len() != frags.res.pixels() * c {
         return Err(Error::Shape {
@@ -111,14 +102,7 @@ fn run<I: VertexIndex>(
     let pool = threads::pool(threads::thread_count(threads)?)?;
     pool.install(|| with_reader(tex, sampler, Pixels { frags, tri: &tri, uv, out, stores, faults: &faults }));
     if let p @ 0..usize::MAX = faults.bad_id.into_inner() {
-        return Err(Error::IndexOutOfRange {
-            arg: "frags.tri_id",
-            what: "pixel",
-            element: p,
-            target: "triangle",
-            index: frags.tri_id[p] as i64,
-            count: triangles,
-        });
+        return Err(frags.bad_tri_id(p));
     }
     match faults.non_finite.into_inner() {
         usize::MAX => Ok(()),

@@ -73,6 +73,29 @@ pub fn perspective_gradients(planes: &WeightPlanes, row: usize, col: usize) -> W
     }
 }
 
+/// The perspective-correct derivatives of a two-channel attribute whose corner values are
+/// `(a[k], b[k])`, at the pixels `cols` of row `row`: `dx[i] = [da/dx, db/dx]` and `dy[i] =
+/// [da/dy, db/dy]` of pixel `cols.start + i`, as [`perspective_gradients`] then
+/// [`WeightGradients::apply`] give them. A loop of its own over one triangle's pixels: S4's
+/// texturing measured 10-15% faster so than with the derivatives computed pixel by pixel in the
+/// loop that blends the coordinates.
+#[inline(always)]
+pub(crate) fn perspective_pair_gradients(
+    planes: &WeightPlanes,
+    row: usize,
+    cols: std::ops::Range<usize>,
+    a: [f64; 3],
+    b: [f64; 3],
+    dx: &mut [[f32; 2]],
+    dy: &mut [[f32; 2]],
+) {
+    for ((col, dx), dy) in cols.zip(dx).zip(dy) {
+        let g = perspective_gradients(planes, row, col);
+        let ((ax, ay), (bx, by)) = (g.apply(a), g.apply(b));
+        (*dx, *dy) = ([ax, bx], [ay, by]);
+    }
+}
+
 /// Screen-space (affine) weight derivatives at pixel `(row, col)` of triangle `t`, whose weight
 /// planes are `planes`.
 pub fn affine_gradients(triangles: &TriangleData, planes: &WeightPlanes, t: u32, row: usize, col: usize) -> WeightGradients {

@@ -6,10 +6,11 @@
 //! On covered pixels the result is bit for bit that of [`interpolate_with_derivatives`] (mode
 //! `Perspective`) followed by [`sample`](super::sample()): the same functions compute the values
 //! ([`crate::interpolate`]'s blend of the G-buffer weights), the derivatives
-//! ([`weight_gradients`]) and the filtered read. Empty pixels are 0 in every channel (the two-step
-//! path samples the texture at `uv = 0` there).
+//! ([`weight_gradients`]'s perspective case) and the filtered read. Empty pixels are 0 in every
+//! channel (the two-step path samples the texture at `uv = 0` there).
 //!
 //! [`interpolate_with_derivatives`]: crate::interpolate_with_derivatives
+//! [`weight_gradients`]: crate::derivatives::weight_gradients
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -17,11 +18,11 @@ use rayon::prelude::*;
 
 use super::sample::{BATCH, Sample, SampleJob, check_finite, with_reader};
 use super::{Sampler, Texture};
-use crate::derivatives::weight_gradients;
+use crate::derivatives::perspective_pair_gradients;
 use crate::error::{Error, Result};
 use crate::fragments::FragmentsRef;
 use crate::input::VertexIndex;
-use crate::interpolate::{InterpMode, blend};
+use crate::interpolate::blend;
 use crate::store::{self, Stores};
 use crate::threads;
 
@@ -211,9 +212,10 @@ impl Rows<'_> {
                 let n = cols.len();
                 for (k, col) in cols.clone().enumerate() {
                     blend(bary[col], &corners[0], &corners[1], &corners[2], &mut at[k]);
-                    let g = weight_gradients(frags.triangles, planes.as_ref(), t as u32, row, col, InterpMode::Perspective);
-                    let ((ux, uy), (vx, vy)) = (g.apply(us), g.apply(vs));
-                    (dx[k], dy[k]) = ([ux, vx], [uy, vy]);
+                }
+                // An edge-on triangle (no planes) covers no pixel; its derivatives stay zero.
+                if let Some(planes) = &planes {
+                    perspective_pair_gradients(planes, row, cols.clone(), us, vs, &mut dx, &mut dy);
                 }
                 reader.sample_batch(&at[..n], Some((&dx[..n], &dy[..n])), texels);
                 // Overflowed values (from huge per-vertex ones) were sampled harmlessly; they
@@ -271,17 +273,23 @@ mod tests {
         let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), Resolution::new(h, w).unwrap(), &RasterOptions::default())
             .unwrap();
         let uv = [[0.0, 0.0], [3.0, 0.0], [3.0, 40.0], [0.0, 40.0]];
-        let texels: Vec<u8> = (0..29 * 31 * 3).map(|i| (i * 37 % 256) as u8).collect();
-        let tex = Texture::from_u8(&texels, 29, 31, 3, ColorSpace::Srgb).unwrap();
         let faults = Faults { bad_id: AtomicUsize::new(usize::MAX), non_finite: AtomicUsize::new(usize::MAX) };
         let rows = Rows { frags: frags.view(), tri: &tri, uv: &uv, faults: &faults };
-        for filter in [Filter::Nearest, Filter::Bilinear, Filter::Trilinear, Filter::Anisotropic] {
-            for wrap in [Wrap::Repeat, Wrap::ClampToEdge, Wrap::Mirror, Wrap::Border] {
-                let sampler = Sampler { filter, wrap: [wrap, Wrap::Mirror], border: [0.5; 4], ..Default::default() };
-                let (mut a, mut b) = (vec![0.0f32; h as usize * w as usize * 3], vec![1.0f32; h as usize * w as usize * 3]);
-                with_reader(&tex, &sampler, Both { rows, width: w as usize, out: [&mut a, &mut b] });
-                assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{filter:?} {wrap:?}");
-                assert!(a.iter().any(|&v| v > 0.0));
+        // RGB and RGBA, each wrap mode alone and paired with another.
+        for c in [3, 4] {
+            let texels: Vec<u8> = (0..29 * 31 * c).map(|i| (i * 37 % 256) as u8).collect();
+            let tex = Texture::from_u8(&texels, 29, 31, c, ColorSpace::Srgb).unwrap();
+            for filter in [Filter::Nearest, Filter::Bilinear, Filter::Trilinear, Filter::Anisotropic] {
+                for wrap in [Wrap::Repeat, Wrap::ClampToEdge, Wrap::Mirror, Wrap::Border] {
+                    for wraps in [[wrap, Wrap::Mirror], [wrap; 2]] {
+                        let sampler = Sampler { filter, wrap: wraps, border: [0.5; 4], ..Default::default() };
+                        let n = h as usize * w as usize * c;
+                        let (mut a, mut b) = (vec![0.0f32; n], vec![1.0f32; n]);
+                        with_reader(&tex, &sampler, Both { rows, width: w as usize, out: [&mut a, &mut b] });
+                        assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{c} channels, {filter:?} {wraps:?}");
+                        assert!(a.iter().any(|&v| v > 0.0));
+                    }
+                }
             }
         }
     }

@@ -529,19 +529,26 @@ mod tests {
             state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
             (state >> 8) as f32 / (1 << 24) as f32
         };
-        let (w, h) = (37, 23);
-        let data: Vec<f32> = (0..w * h * 3).map(|_| next()).collect();
-        let tex = Texture::from_f32(&data, w, h, 3).unwrap();
         let n = 4000;
-        let uv: Vec<[f32; 2]> = (0..n).map(|_| [next() * 6.0 - 3.0, next() * 6.0 - 3.0]).collect();
+        let mut uv: Vec<[f32; 2]> = (0..n).map(|_| [next() * 6.0 - 3.0, next() * 6.0 - 3.0]).collect();
+        // Texels at the seams of the periodic modes, and coordinates no texel is at.
+        uv[..9].copy_from_slice(&[[0.0, 0.0], [1.0, 1.0], [-1.0, 0.5], [0.999_999_9, 0.0], [-1e-8, 2.0], [3.0, -7.0], [1e30, 0.5], [0.5, f32::NAN], [f32::INFINITY, 0.0]]);
         let dx: Vec<[f32; 2]> = (0..n).map(|_| [next() * 0.2 - 0.1, next() * 0.02]).collect();
         let dy: Vec<[f32; 2]> = (0..n).map(|_| [next() * 0.01, next() * 0.5 - 0.25]).collect();
-        for filter in [Filter::Nearest, Filter::Bilinear, Filter::Trilinear, Filter::Anisotropic] {
-            for wrap in [Wrap::Repeat, Wrap::ClampToEdge, Wrap::Mirror, Wrap::Border] {
-                let sampler = Sampler { filter, wrap: [wrap, Wrap::Mirror], border: [0.5; 4], ..Default::default() };
-                let (mut a, mut b) = (vec![0.0f32; n * 3], vec![0.0f32; n * 3]);
-                with_reader(&tex, &sampler, Both { uv: &uv, dx: &dx, dy: &dy, out: [&mut a, &mut b] });
-                assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{filter:?} {wrap:?}");
+        // Each channel count, and each wrap mode alone (a reader fixed at compile time) and
+        // paired with another (read at run time).
+        for (c, (w, h)) in [(1, (37, 23)), (3, (37, 23)), (4, (37, 23)), (4, (64, 16))] {
+            let data: Vec<f32> = (0..w * h * c).map(|_| next()).collect();
+            let tex = Texture::from_f32(&data, w, h, c).unwrap();
+            for filter in [Filter::Nearest, Filter::Bilinear, Filter::Trilinear, Filter::Anisotropic] {
+                for wrap in [Wrap::Repeat, Wrap::ClampToEdge, Wrap::Mirror, Wrap::Border] {
+                    for wraps in [[wrap, Wrap::Mirror], [wrap; 2]] {
+                        let sampler = Sampler { filter, wrap: wraps, border: [0.5; 4], ..Default::default() };
+                        let (mut a, mut b) = (vec![0.0f32; n * c], vec![0.0f32; n * c]);
+                        with_reader(&tex, &sampler, Both { uv: &uv, dx: &dx, dy: &dy, out: [&mut a, &mut b] });
+                        assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{c} channels, {filter:?} {wraps:?}");
+                    }
+                }
             }
         }
     }

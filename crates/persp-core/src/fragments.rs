@@ -225,3 +225,20 @@ impl Fragments {
         FragmentsRef { res: self.res, tri_id: &self.tri_id, bary: &self.bary, triangles: &self.triangles }
     }
 }
+
+/// The runs of equal ids in `ids[cols]`, left to right: `(id, columns)`. Pixels of one run share
+/// their triangle's data, which the per-pixel passes over a G-buffer row look up once a run.
+pub(crate) fn id_runs(ids: &[i32], cols: std::ops::Range<usize>) -> impl Iterator<Item = (i32, std::ops::Range<usize>)> + '_ {
+    let end = cols.end;
+    let mut start = cols.start;
+    std::iter::from_fn(move || {
+        if start >= end {
+            return None;
+        }
+        let t = ids[start];
+        let stop = start + ids[start..end].iter().position(|&v| v != t).unwrap_or(end - start);
+        let run = start..stop;
+        start = stop;
+        Some((t, run))
+    })
+}

@@ -18,8 +18,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::fragments::FragmentsRef;
+use crate::fragments::{FragmentsRef, id_runs};
 use crate::input::VertexIndex;
+use crate::resolve::StreamPattern;
 use crate::setup::ClippedPiece;
 use crate::store::{self, PiecewiseCopy, Stores};
 use crate::threads;
@@ -99,7 +100,7 @@ pub fn interpolate<I: VertexIndex>(
     threads: Option<usize>,
 ) -> Result<Vec<f32>> {
     let mut out = zeroed_output(frags.res.pixels(), attr.channels)?;
-    run(frags, tri, attr, mode, threads, &mut out, Stores::Cached)?;
+    run(frags, tri, attr, mode, threads, &mut out, Stores::Cached, StreamPattern::StagedRows)?;
     Ok(out)
 }
 
@@ -113,9 +114,10 @@ pub fn interpolate_into<I: VertexIndex>(
     threads: Option<usize>,
     out: &mut [f32],
 ) -> Result<()> {
-    run(frags, tri, attr, mode, threads, out, Stores::Streaming)
+    run(frags, tri, attr, mode, threads, out, Stores::Streaming, StreamPattern::for_this_cpu())
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run<I: VertexIndex>(
     frags: FragmentsRef,
     tri: &[[I; 3]],
@@ -124,6 +126,7 @@ fn run<I: VertexIndex>(
     threads: Option<usize>,
     out: &mut [f32],
     stores: Stores,
+    pattern: StreamPattern,
 ) -> Result<()> {
     let tri = frags.rasterized_triangles("attr", tri, attr.vertices())?;
     let (width, c) = (frags.res.width(), attr.channels);
@@ -145,6 +148,11 @@ fn run<I: VertexIndex>(
     };
     pool.install(|| match stores {
         Stores::Cached => out.par_chunks_mut(width * c).enumerate().for_each(|(row, dst)| report(row, rows.fill(row, 0..width, dst))),
+        #[cfg(target_arch = "x86_64")]
+        Stores::Streaming if pattern == StreamPattern::InPlace && c == 4 && (out.as_ptr() as usize).is_multiple_of(16) => {
+            out.par_chunks_mut(width * c).enumerate().for_each(|(row, dst)| report(row, rows.stream_row4(row, dst)));
+            store::fence();
+        }
         Stores::Streaming => {
             out.par_chunks_mut(BAND_ROWS * width * c).enumerate().for_each_init(
                 <[Vec<f32>; 2]>::default,
@@ -221,6 +229,48 @@ impl Rows<'_> {
         }
     }
 
+    /// [`fill_row`](Self::fill_row) of a whole row of four channels into reused memory, each
+    /// pixel's values stored from the register that blends them with a streaming store (`out`
+    /// is 16-byte aligned): `StreamPattern::InPlace`, for the CPUs where stores that trickle out
+    /// among the arithmetic beat a staged row copied in a burst (on an AMD EPYC, S1's four
+    /// attributes at 3840 x 2160: 14 against 24 ms at 1 thread, 10-12 against 17 ms at 2).
+    /// The same arithmetic as [`blend`], channel for channel, so the same bits.
+    #[cfg(target_arch = "x86_64")]
+    fn stream_row4(&self, row: usize, out: &mut [f32]) -> Option<usize> {
+        use std::arch::x86_64::*;
+        let Rows { frags, tri, attr, mode } = *self;
+        let width = frags.res.width();
+        assert!(out.len() == width * 4 && (out.as_ptr() as usize).is_multiple_of(16));
+        let bary = &frags.bary[row * width..][..width];
+        let dst = out.as_mut_ptr();
+        // SAFETY: (the stores) `col < width`: the four floats from 4 col are within `out`, and
+        // 16-byte aligned as `out` is (asserted). SSE is part of the x86_64 baseline.
+        let put = |col: usize, v: __m128| unsafe { _mm_stream_ps(dst.add(4 * col), v) };
+        let blend4 = |w: [f32; 3], a: &[__m128; 3]| unsafe {
+            let term = |k: usize| _mm_mul_ps(_mm_set1_ps(w[k]), a[k]);
+            _mm_add_ps(_mm_add_ps(term(0), term(1)), term(2))
+        };
+        let mut first_bad = None;
+        for (t, run) in id_runs(&frags.tri_id[row * width..][..width], 0..width) {
+            if t < 0 || t as usize >= tri.len() {
+                // SAFETY: SSE is part of the x86_64 baseline.
+                run.clone().for_each(|col| put(col, unsafe { _mm_setzero_ps() }));
+                if t != -1 {
+                    first_bad = first_bad.or(Some(run.start));
+                }
+                continue;
+            }
+            // SAFETY: each attribute row holds `attr.channels` = 4 floats.
+            let a = tri[t as usize].map(|v| unsafe { _mm_loadu_ps(attr.row(v).as_ptr()) });
+            match mode {
+                InterpMode::Flat => run.for_each(|col| put(col, a[0])),
+                InterpMode::Perspective => run.for_each(|col| put(col, blend4(bary[col], &a))),
+                InterpMode::Affine => run.for_each(|col| put(col, blend4(affine_weights(frags, t as u32, row * width + col, row, col), &a))),
+            }
+        }
+        first_bad
+    }
+
     /// The same code compiled for AVX2 (no FMA, so the same bytes).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
@@ -251,14 +301,10 @@ impl Rows<'_> {
         let ids = &frags.tri_id[row * width..][..cols.end];
         let bary = &frags.bary[row * width..][..cols.end];
         let mut first_bad = None;
+        let first = cols.start;
         // Runs of pixels of one triangle share its three attribute rows.
-        let mut start = cols.start;
-        while start < cols.end {
-            let t = ids[start];
-            let end = start + ids[start..].iter().position(|&v| v != t).unwrap_or(cols.end - start);
-            let values = &mut out[(start - cols.start) * c..(end - cols.start) * c];
-            let run = start..end;
-            start = end;
+        for (t, run) in id_runs(ids, cols) {
+            let values = &mut out[(run.start - first) * c..(run.end - first) * c];
             if t < 0 || t as usize >= tri.len() {
                 values.fill(0.0);
                 if t != -1 {
@@ -320,3 +366,52 @@ fn affine_weights(frags: FragmentsRef, t: u32, p: usize, row: usize, col: usize)
     lambda.map(|v| v as f32)
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ClipMesh, RasterOptions, Resolution, rasterize};
+
+    /// Reused outputs written pixel by pixel in place (`StreamPattern::InPlace`, 4 channels)
+    /// hold the bytes of a fresh output, in every mode, on a ground plane the near plane clips
+    /// (affine weights per piece) with empty pixels above it and small triangles over it; other
+    /// channel counts take the staged path, checked the same way.
+    #[test]
+    fn both_stream_patterns_write_the_values_of_a_fresh_output() {
+        let mut pos = vec![[-2.0, -1.0, -1.5, 0.5], [2.0, -1.0, -1.5, 0.5], [60.0, 0.2, 59.0, 60.0], [-60.0, 0.2, 59.0, 60.0]];
+        let mut tri = vec![[0u32, 1, 2], [0, 2, 3]];
+        for k in 0..12 {
+            let (x, y) = (-0.9 + 0.15 * k as f32, -0.6 + 0.05 * k as f32);
+            let first = pos.len() as u32;
+            pos.extend([[x, y, 0.1, 1.0], [x + 0.1, y, 0.2, 1.0], [x, y + 0.1, 0.3, 1.0]]);
+            tri.push([first, first + 1, first + 2]);
+        }
+        let res = Resolution::new(48, 100).unwrap();
+        let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), res, &RasterOptions::default()).unwrap();
+        assert!(!frags.triangles.pieces_of(0).is_empty() && frags.tri_id.contains(&-1) && frags.tri_id.iter().any(|&t| t > 1));
+        for c in [4, 3] {
+            let values: Vec<f32> = (0..pos.len() * c).map(|i| (i as f32 * 0.37).sin() * 10.0).collect();
+            let attr = Attributes::new(&values, c).unwrap();
+            for mode in [InterpMode::Perspective, InterpMode::Affine, InterpMode::Flat] {
+                let fresh = interpolate(frags.view(), &tri, attr, mode, None).unwrap();
+                for pattern in [StreamPattern::StagedRows, StreamPattern::InPlace] {
+                    let mut reused = vec![f32::NAN; fresh.len()];
+                    assert!((reused.as_ptr() as usize).is_multiple_of(16), "the in-place path needs 16-byte alignment");
+                    run(frags.view(), &tri, attr, mode, Some(2), &mut reused, Stores::Streaming, pattern).unwrap();
+                    let same = reused.iter().zip(&fresh).all(|(a, b)| a.to_bits() == b.to_bits());
+                    assert!(same, "{c} channels, {mode:?}, {pattern:?}");
+                }
+            }
+        }
+        // A bad id is reported at its pixel either way.
+        let mut bad = frags.clone();
+        bad.tri_id[1234] = 99;
+        let values = vec![1.0f32; pos.len() * 4];
+        let attr = Attributes::new(&values, 4).unwrap();
+        for pattern in [StreamPattern::StagedRows, StreamPattern::InPlace] {
+            let mut out = vec![0.0f32; res.pixels() * 4];
+            let e = run(bad.view(), &tri, attr, InterpMode::Perspective, None, &mut out, Stores::Streaming, pattern).unwrap_err();
+            assert!(matches!(e, Error::IndexOutOfRange { element: 1234, .. }), "{pattern:?}: {e}");
+        }
+    }
+}

@@ -20,7 +20,7 @@ use super::sample::{BATCH, Sample, SampleJob, check_finite, with_reader};
 use super::{Sampler, Texture};
 use crate::derivatives::perspective_pair_gradients;
 use crate::error::{Error, Result};
-use crate::fragments::FragmentsRef;
+use crate::fragments::{FragmentsRef, id_runs};
 use crate::input::VertexIndex;
 use crate::interpolate::blend;
 use crate::store::{self, Stores};
@@ -190,12 +190,8 @@ impl Rows<'_> {
         let bary = &frags.bary[row * width..][..width];
         let mut non_finite = None;
         // Runs of pixels of one triangle share its corners and weight planes.
-        let mut start = 0;
-        while start < width {
-            let t = ids[start];
-            let end = start + ids[start..].iter().position(|&v| v != t).unwrap_or(width - start);
-            let (cols, texels) = (start..end, &mut dst[start * C..end * C]);
-            start = end;
+        for (t, cols) in id_runs(ids, 0..width) {
+            let (end, texels) = (cols.end, &mut dst[cols.start * C..cols.end * C]);
             if t < 0 || t as usize >= tri.len() {
                 texels.fill(0.0);
                 if t != -1 {

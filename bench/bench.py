@@ -4,10 +4,12 @@ Run it through ``scripts/bench.sh`` (which sets up bench/.venv), or with that ve
 
     bench/.venv/bin/python bench/bench.py [--scenes S1,S3] [--frames 10] [--threads 1,2] [--quick] [--markdown]
 
-For each scene case and thread count it starts an llvmpipe worker process (``llvmpipe.py``:
-``LP_NUM_THREADS`` is read when the GL context is made), then times persp in this process, so the
-two sides run back to back under the same machine load. Each side warms up, then times
-``--frames`` frames. It prints:
+It keeps one llvmpipe worker process per thread count (``llvmpipe.py``: ``LP_NUM_THREADS`` is read
+when the GL context is made) and times persp in this process. Each case's ``--frames`` frames are
+taken in ``--rounds`` rounds; a round asks every thread count of each side, in turn, for its share
+(after one warm-up frame; the first round warms up ``--warmup``). So the two sides and the thread
+counts sample the same moments of a shared machine, whose speed changes from second to second,
+instead of one side running in a slow spell and the other in a fast one. It prints:
 
 1. frame times: median and min-max in ms; persp "reused" (``out=`` buffers, the column the ratio
    uses when persp has it) and "fresh" (new outputs each frame); llvmpipe from arrays to arrays
@@ -47,6 +49,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--scenes", help="comma-separated scenes or cases (S1..S4, S1-4K, S2-cull, ...); default: all")
     p.add_argument("--frames", type=int, default=10, help="timed frames per case and side (default 10)")
     p.add_argument("--warmup", type=int, default=2, help="untimed frames first (default 2)")
+    p.add_argument("--rounds", type=int, default=5, help="rounds the frames are taken in, in turn over the sides and thread counts (default 5)")
     p.add_argument("--threads", default="1,2", help="comma-separated thread counts (default 1,2)")
     p.add_argument("--quick", action="store_true", help="small scenes, for a smoke test")
     p.add_argument("--markdown", action="store_true", help="print the tables as Markdown")
@@ -58,8 +61,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         p.error(f"--threads: expected comma-separated integers, got {args.threads!r}")
     if not args.threads or min(args.threads) < 1:
         p.error("--threads: each count must be at least 1")
-    if args.frames < 1 or args.warmup < 0:
-        p.error("--frames must be at least 1 and --warmup at least 0")
+    if args.frames < 1 or args.warmup < 0 or args.rounds < 1:
+        p.error("--frames and --rounds must be at least 1, --warmup at least 0")
     try:
         args.cases = scenes.select(args.scenes)
     except ValueError as e:
@@ -67,19 +70,57 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return args
 
 
-def run_llvmpipe(case: str, threads: int, args: argparse.Namespace, tmp: Path, dump: bool) -> dict:
-    """One llvmpipe worker process for one case at one thread count."""
-    out = tmp / f"gl-{case}-{threads}.json"
-    cmd = [sys.executable, str(HERE / "llvmpipe.py"), "--cases", case, "--frames", str(args.frames),
-           "--warmup", str(args.warmup), "--json", str(out)]
-    cmd += ["--quick"] * args.quick + ["--dump", str(tmp)] * dump
-    cmd += ["--textured"] * (persp_runner.sample_texture is not None)
-    env = dict(os.environ, LP_NUM_THREADS=str(threads), GALLIUM_DRIVER="llvmpipe")
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"llvmpipe worker failed for {case} at {threads} threads:\n{proc.stderr}")
-    result = json.loads(out.read_text())
-    return {"renderer": result["renderer"], **result["cases"][case]}
+class GLWorker:
+    """An llvmpipe worker process (``llvmpipe.py``) at one thread count, for the whole run."""
+
+    def __init__(self, threads: int, args: argparse.Namespace, tmp: Path) -> None:
+        cmd = [sys.executable, str(HERE / "llvmpipe.py")] + ["--quick"] * args.quick
+        cmd += ["--textured"] * (persp_runner.sample_texture is not None)
+        env = dict(os.environ, LP_NUM_THREADS=str(threads), GALLIUM_DRIVER="llvmpipe")
+        self.threads, self.log = threads, tmp / f"gl-{threads}.log"
+        with self.log.open("w") as log:
+            self.proc = subprocess.Popen(cmd, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log, text=True)
+        self.renderer = self._reply()["renderer"]
+
+    def _reply(self) -> dict:
+        line = self.proc.stdout.readline()
+        reply = json.loads(line) if line else {"error": f"the worker exited:\n{self.log.read_text()}"}
+        if "error" in reply:
+            raise RuntimeError(f"llvmpipe worker at {self.threads} threads failed:\n{reply['error']}")
+        return reply
+
+    def request(self, **cmd) -> dict:
+        self.proc.stdin.write(json.dumps(cmd) + "\n")
+        self.proc.stdin.flush()
+        return self._reply()
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait()
+
+
+def extend(into: dict, times: dict) -> None:
+    """Appends each list of ``times`` to the same key of ``into``."""
+    for k, v in times.items():
+        into.setdefault(k, []).extend(v)
+
+
+def time_case(case: str, scene: scenes.Scene, workers: dict, args: argparse.Namespace) -> dict:
+    """The case's frames, in rounds over both sides and every thread count (module doc)."""
+    runners = {t: persp_runner.PerspRunner(scene, t) for t in args.threads}
+    times = {t: {"persp": {"fresh": {}, "reused": {}}, "llvmpipe": {}, "load": load_average()} for t in args.threads}
+    rounds = max(1, min(args.rounds, args.frames))
+    for i in range(rounds):
+        n = args.frames // rounds + (i < args.frames % rounds)
+        warmup = args.warmup if i == 0 else min(args.warmup, 1)
+        for t in args.threads:
+            extend(times[t]["llvmpipe"], workers[t].request(op="frames", case=case, frames=n, warmup=warmup)["times"])
+            for mode, m in runners[t].time(n, warmup).items():
+                if m is None:
+                    times[t]["persp"][mode] = None
+                else:
+                    extend(times[t]["persp"][mode], m)
+    return times, runners
 
 
 def per_frame(times: dict[str, list[float]], keys: tuple[str, ...]) -> list[float]:
@@ -128,29 +169,32 @@ def run(args: argparse.Namespace) -> dict:
     print(results["machine"], file=sys.stderr)
     with tempfile.TemporaryDirectory(prefix="persp-bench-") as tmpdir:
         tmp = Path(tmpdir)
-        for case in args.cases:
-            scene = scenes.build(case, args.quick)
-            res = results["cases"][case] = {"triangles": len(scene.tri), "res": scene.res, "threads": {}}
-            for i, t in enumerate(args.threads):
-                load = load_average()
-                print(f"{case}: {t} thread(s) ...", file=sys.stderr)
-                gl = run_llvmpipe(case, t, args, tmp, dump=i == 0)
-                results["renderers"].add(gl.pop("renderer"))
-                pt, runner = persp_runner.run_case(scene, t, args.frames, args.warmup)
-                res["threads"][t] = {"persp": pt, "llvmpipe": gl, "load": load}
-                res["reuse"] = runner.reuse
-                outs = runner.outputs()
-                if i == 0:
-                    gl_out = {k: np.load(tmp / f"{case}.{k}.npy") for k in ("tri_id", "bary", "attr") if (tmp / f"{case}.{k}.npy").exists()}
-                    res["check"] = compare(scene, outs, gl_out)
-                    res["covered"] = int((outs["tri_id"] >= 0).sum())
-                    del gl_out
-                del runner, outs
+        workers = {t: GLWorker(t, args, tmp) for t in args.threads}
+        try:
+            results["renderers"] = sorted({w.renderer for w in workers.values()})
+            for case in args.cases:
+                print(f"{case} ...", file=sys.stderr)
+                scene = scenes.build(case, args.quick)
+                times, runners = time_case(case, scene, workers, args)
+                res = results["cases"][case] = {"triangles": len(scene.tri), "res": scene.res, "threads": times}
+                first = args.threads[0]
+                res["reuse"] = runners[first].reuse
+                outs = runners[first].outputs()
+                # persp promises the same bytes at every thread count; the last frames show it.
+                res["same_bytes"] = all(np.array_equal(outs[k].view(np.uint8), runners[t].outputs()[k].view(np.uint8))
+                                        for t in args.threads[1:] for k in outs)
+                workers[first].request(op="dump", case=case, dir=str(tmp))
+                gl_out = {k: np.load(tmp / f"{case}.{k}.npy") for k in ("tri_id", "bary", "attr") if (tmp / f"{case}.{k}.npy").exists()}
+                res["check"] = compare(scene, outs, gl_out)
+                res["covered"] = int((outs["tri_id"] >= 0).sum())
+                del gl_out, outs, runners
+        finally:
+            for w in workers.values():
+                w.close()
         if "S1-4K" in args.cases:
             h, w = scenes.build("S1-4K", args.quick).res
             nbytes = floor.GBUFFER_BYTES_PER_PIXEL * h * w
             results["floor"] = {"bytes": nbytes, "threads": {t: floor.measure(nbytes, t, args.frames) for t in args.threads}}
-    results["renderers"] = sorted(results["renderers"])
     return results
 
 
@@ -223,6 +267,9 @@ def report(results: dict, args: argparse.Namespace) -> str:
     low = [case for case, res in results["cases"].items() if res["check"]["id_agree"] < 0.99]
     if low:
         out.append(f"WARNING: tri_id agreement below 99% on {', '.join(low)}: the two sides may not draw the same thing.")
+    differ = [case for case, res in results["cases"].items() if not res["same_bytes"]]
+    out.append(f"persp's outputs at {', '.join(map(str, args.threads))} threads: "
+               + (f"DIFFERENT on {', '.join(differ)}" if differ else "the same bytes on every scene") + ".")
     reuse = [res["reuse"] for res in results["cases"].values()]
     interp = [r["interpolate"] for r in reuse if "interpolate" in r]
     out.append(f"persp out=: rasterize {'yes' if all(r['rasterize'] for r in reuse) else 'no'}, "

@@ -20,7 +20,8 @@ into reused numpy arrays ("readback"). Depth is the default 24-bit buffer with `
 equal depth the triangle drawn first wins, as in persp.
 
 llvmpipe reads ``LP_NUM_THREADS`` when the context is created, so each thread count runs in its own
-process: ``bench.py`` starts this file as a worker (``python llvmpipe.py --json out.json ...``).
+process: ``bench.py`` starts this file as a worker per thread count for the whole run and asks it
+for a few frames at a time, in turn with persp (``python llvmpipe.py``, one JSON request a line).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ import json
 import os
 import sys
 import time
+import traceback
 from pathlib import Path
 
 import numpy as np
@@ -259,40 +261,53 @@ def _with_defines(src: str, defines: dict[str, str]) -> str:
     return "\n".join([head] + [f"#define {k} {v}" for k, v in defines.items()] + [rest])
 
 
-def run_case(ctx, name: str, quick: bool, frames: int, warmup: int, textured: bool, dump: Path | None) -> dict:
-    scene = scenes.build(name, quick)
-    r = Renderer(ctx, scene, textured)
-    for _ in range(warmup):
-        r.frame()
-    times = [r.frame() for _ in range(frames)]
-    if dump is not None:
-        for key, arr in r.outputs().items():
-            np.save(dump / f"{name}.{key}.npy", np.ascontiguousarray(arr))
-    result = {k: [t[k] for t in times] for k in times[0]}
-    r.vao.release()
-    r.fbo.release()
-    return result
+class Worker:
+    """The scenes one worker has loaded: the current case's renderer, made on its first request."""
+
+    def __init__(self, ctx, quick: bool, textured: bool) -> None:
+        self.ctx, self.quick, self.textured = ctx, quick, textured
+        self.case: str | None = None
+        self.renderer: Renderer | None = None
+
+    def load(self, name: str) -> Renderer:
+        if self.case != name:
+            if self.renderer is not None:
+                self.renderer.vao.release()
+                self.renderer.fbo.release()
+            self.renderer, self.case = Renderer(self.ctx, scenes.build(name, self.quick), self.textured), name
+        return self.renderer
+
+    def handle(self, cmd: dict) -> dict:
+        """``{"op": "frames", "case", "frames", "warmup"}``: times; ``{"op": "dump", "case",
+        "dir"}``: the last frame's outputs saved as ``<dir>/<case>.<name>.npy``."""
+        r = self.load(cmd["case"])
+        if cmd["op"] == "frames":
+            for _ in range(cmd["warmup"]):
+                r.frame()
+            times = [r.frame() for _ in range(cmd["frames"])]
+            return {"times": {k: [t[k] for t in times] for k in times[0]}}
+        if cmd["op"] == "dump":
+            for key, arr in r.outputs().items():
+                np.save(Path(cmd["dir"]) / f"{cmd['case']}.{key}.npy", np.ascontiguousarray(arr))
+            return {"ok": True}
+        raise ValueError(f"unknown op {cmd['op']!r}")
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description="llvmpipe worker of the persp bench (one thread count per process)")
-    p.add_argument("--cases", required=True, help="comma-separated scene cases, e.g. S1-4K,S3")
-    p.add_argument("--frames", type=int, default=10)
-    p.add_argument("--warmup", type=int, default=2)
+    p = argparse.ArgumentParser(description="llvmpipe worker of the persp bench (one thread count per process): "
+                                "reads one JSON request a line on stdin, answers one JSON line on stdout")
     p.add_argument("--quick", action="store_true")
     p.add_argument("--textured", action="store_true", help="sample S4's texture (only when persp can too)")
-    p.add_argument("--dump", type=Path, help="save the last frame's outputs here as .npy files")
-    p.add_argument("--json", type=Path, required=True, help="write the timings here")
     args = p.parse_args(argv)
     ctx = create_context()
-    info = describe(ctx)
-    print(f"llvmpipe worker: {info}", file=sys.stderr)
-    results = {"renderer": info, "cases": {}}
-    for name in args.cases.split(","):
-        results["cases"][name] = run_case(ctx, name, args.quick, args.frames, args.warmup, args.textured, args.dump)
-    tmp = args.json.with_suffix(".tmp")
-    tmp.write_text(json.dumps(results))
-    tmp.rename(args.json)
+    worker = Worker(ctx, args.quick, args.textured)
+    print(json.dumps({"renderer": describe(ctx)}), flush=True)
+    for line in sys.stdin:
+        try:
+            reply = worker.handle(json.loads(line))
+        except Exception:  # the bench shows it and stops
+            reply = {"error": traceback.format_exc()}
+        print(json.dumps(reply), flush=True)
     return 0
 
 

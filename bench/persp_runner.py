@@ -49,7 +49,8 @@ class PerspRunner:
         if self.textured:
             # Made once, as llvmpipe uploads the texture and builds its mipmaps once.
             self.texture = persp.Texture(scene.texture, color_space="linear")
-            self.uv_persp = np.ascontiguousarray(scene.attr[:, :2], np.float32)
+            # A copy (np.array): flipping a view would flip the scene's own UVs for the next runner.
+            self.uv_persp = np.array(scene.attr[:, :2], np.float32)
             self.uv_persp[:, 1] = 1.0 - self.uv_persp[:, 1]
         self.frags = None
         self.attr_out = None
@@ -106,17 +107,16 @@ class PerspRunner:
         return out
 
 
-def run_case(scene: scenes.Scene, threads: int, frames: int, warmup: int) -> tuple[dict, PerspRunner]:
-    """Times ``frames`` fresh and (where persp allows) ``frames`` reused frames after ``warmup``
-    of each; returns ``{"fresh": {...}, "reused": {...} | None}`` lists of ms and the runner."""
-    r = PerspRunner(scene, threads)
-    result = {}
-    for mode in ("fresh", "reused"):
-        if mode == "reused" and not r.reuse["rasterize"]:
-            result[mode] = None
-            continue
-        for _ in range(warmup):
-            r.frame(mode == "reused")
-        times = [r.frame(mode == "reused") for _ in range(frames)]
-        result[mode] = {k: [t[k] for t in times] for k in times[0]}
-    return result, r
+    def time(self, frames: int, warmup: int) -> dict:
+        """``warmup`` untimed then ``frames`` timed frames, fresh then (where persp allows) reused:
+        ``{"fresh": {"raster": [ms], "interp": [ms]}, "reused": {...} | None}``."""
+        result = {}
+        for mode in ("fresh", "reused"):
+            if mode == "reused" and not self.reuse["rasterize"]:
+                result[mode] = None
+                continue
+            for _ in range(warmup):
+                self.frame(mode == "reused")
+            times = [self.frame(mode == "reused") for _ in range(frames)]
+            result[mode] = {k: [t[k] for t in times] for k in times[0]}
+        return result

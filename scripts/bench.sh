@@ -40,4 +40,7 @@ if [ "${BENCH_SKIP_BUILD:-0}" != 1 ]; then
     "$venv/bin/python" -m pip install --quiet --force-reinstall --no-deps "$root"
 fi
 
+# numpy's OpenBLAS threads spin for a while after each call (the bench's checks call it), taking
+# cycles from both renderers; one BLAS thread unless the caller says otherwise.
+export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"
 exec "$venv/bin/python" "$root/bench/bench.py" "$@"

@@ -105,7 +105,9 @@ pub fn interpolate<I: VertexIndex>(
 }
 
 /// [`interpolate`] into an existing `(H, W, C)` buffer (every value is written), so that repeated
-/// frames reuse its memory; written with streaming stores (`store`), as `rasterize_into` does.
+/// frames reuse its memory; written with streaming stores (`store`), as `rasterize_into` does,
+/// in the pattern `resolve::StreamPattern` picks for the CPU (on AMD, four channels go straight
+/// from the register that blends each pixel).
 pub fn interpolate_into<I: VertexIndex>(
     frags: FragmentsRef,
     tri: &[[I; 3]],

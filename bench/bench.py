@@ -105,21 +105,22 @@ def extend(into: dict, times: dict) -> None:
         into.setdefault(k, []).extend(v)
 
 
-def time_case(case: str, scene: scenes.Scene, workers: dict, args: argparse.Namespace) -> dict:
-    """The case's frames, in rounds over both sides and every thread count (module doc)."""
+def time_case(case: str, scene: scenes.Scene, workers: dict, args: argparse.Namespace) -> tuple[dict, dict]:
+    """The case's frames, in rounds over both sides and every thread count (module doc); returns
+    the times per thread count and the persp runners (for their last outputs)."""
     runners = {t: persp_runner.PerspRunner(scene, t) for t in args.threads}
-    times = {t: {"persp": {"fresh": {}, "reused": {}}, "llvmpipe": {}, "load": load_average()} for t in args.threads}
-    rounds = max(1, min(args.rounds, args.frames))
+    times = {t: {"persp": {}, "llvmpipe": {}, "load": load_average()} for t in args.threads}
+    rounds = min(args.rounds, args.frames)
     for i in range(rounds):
         n = args.frames // rounds + (i < args.frames % rounds)
         warmup = args.warmup if i == 0 else min(args.warmup, 1)
         for t in args.threads:
             extend(times[t]["llvmpipe"], workers[t].request(op="frames", case=case, frames=n, warmup=warmup)["times"])
             for mode, m in runners[t].time(n, warmup).items():
-                if m is None:
+                if m is None:  # persp has no out= for this mode: the report prints n/a
                     times[t]["persp"][mode] = None
                 else:
-                    extend(times[t]["persp"][mode], m)
+                    extend(times[t]["persp"].setdefault(mode, {}), m)
     return times, runners
 
 

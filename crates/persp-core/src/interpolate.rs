@@ -368,7 +368,6 @@ fn affine_weights(frags: FragmentsRef, t: u32, p: usize, row: usize, col: usize)
     lambda.map(|v| v as f32)
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

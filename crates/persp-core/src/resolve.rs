@@ -72,12 +72,12 @@ impl<'a> GBufferRow<'a> {
 
     /// Columns `cols` of the row.
     fn span(&mut self, cols: std::ops::Range<usize>) -> GBufferRow<'_> {
-        GBufferRow {
-            tri_id: &mut self.tri_id[cols.clone()],
-            bary: &mut self.bary[cols.clone()],
-            depth: &mut self.depth[cols.clone()],
-            w: &mut self.w[cols],
-        }
+        GBufferRow { tri_id: self.tri_id, bary: self.bary, depth: self.depth, w: self.w }.into_span(cols)
+    }
+
+    /// Columns `cols` of the row, keeping its borrow.
+    fn into_span(self, cols: std::ops::Range<usize>) -> GBufferRow<'a> {
+        GBufferRow { tri_id: &mut self.tri_id[cols.clone()], bary: &mut self.bary[cols.clone()], depth: &mut self.depth[cols.clone()], w: &mut self.w[cols] }
     }
 
     /// Copies `src` (as long) into the row, plane by plane.
@@ -92,12 +92,7 @@ impl<'a> GBufferRow<'a> {
     /// wide (the slices a worker owns).
     pub fn in_band(band: &'a mut GBufferMut<'_>, width: usize, local_row: usize, cols: (i64, i64)) -> Self {
         let span = local_row * width + cols.0 as usize..local_row * width + cols.1 as usize + 1;
-        GBufferRow {
-            tri_id: &mut band.tri_id[span.clone()],
-            bary: &mut band.bary[span.clone()],
-            depth: &mut band.depth[span.clone()],
-            w: &mut band.w[span],
-        }
+        GBufferRow { tri_id: band.tri_id, bary: band.bary, depth: band.depth, w: band.w }.into_span(span)
     }
 }
 
@@ -720,12 +715,7 @@ impl StagedRow {
 
     /// Columns `cols` of the staged row.
     fn span(&mut self, cols: std::ops::Range<usize>) -> GBufferRow<'_> {
-        GBufferRow {
-            tri_id: &mut self.tri_id[cols.clone()],
-            bary: &mut self.bary[cols.clone()],
-            depth: &mut self.depth[cols.clone()],
-            w: &mut self.w[cols],
-        }
+        GBufferRow { tri_id: &mut self.tri_id, bary: &mut self.bary, depth: &mut self.depth, w: &mut self.w }.into_span(cols)
     }
 }
 

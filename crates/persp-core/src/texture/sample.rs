@@ -533,8 +533,15 @@ mod tests {
         let mut uv: Vec<[f32; 2]> = (0..n).map(|_| [next() * 6.0 - 3.0, next() * 6.0 - 3.0]).collect();
         // Texels at the seams of the periodic modes, and coordinates no texel is at.
         uv[..9].copy_from_slice(&[[0.0, 0.0], [1.0, 1.0], [-1.0, 0.5], [0.999_999_9, 0.0], [-1e-8, 2.0], [3.0, -7.0], [1e30, 0.5], [0.5, f32::NAN], [f32::INFINITY, 0.0]]);
-        let dx: Vec<[f32; 2]> = (0..n).map(|_| [next() * 0.2 - 0.1, next() * 0.02]).collect();
-        let dy: Vec<[f32; 2]> = (0..n).map(|_| [next() * 0.01, next() * 0.5 - 0.25]).collect();
+        let mut dx: Vec<[f32; 2]> = (0..n).map(|_| [next() * 0.2 - 0.1, next() * 0.02]).collect();
+        let mut dy: Vec<[f32; 2]> = (0..n).map(|_| [next() * 0.01, next() * 0.5 - 0.25]).collect();
+        // Footprints of zero, whole powers of two texels on a 64-texel side (a level exactly) and
+        // just off them, huge, tiny, and not finite.
+        let special = [0.0, 0.0, 4.0 / 64.0, 1.0 / 64.0, 0.999_999 / 64.0, 1.000_001 / 64.0, 1e30, 1e-30, f32::INFINITY, f32::NAN, 8.0 / 64.0, -2.0 / 64.0];
+        for (k, d) in special.into_iter().enumerate() {
+            dx[20 + k] = [d, 0.0];
+            dy[20 + k] = [0.0, if k % 3 == 0 { d } else { 0.5 * d }];
+        }
         // Each channel count, and each wrap mode alone (a reader fixed at compile time) and
         // paired with another (read at run time).
         for (c, (w, h)) in [(1, (37, 23)), (3, (37, 23)), (4, (37, 23)), (4, (64, 16))] {

@@ -199,6 +199,41 @@ def run(args: argparse.Namespace) -> dict:
     return results
 
 
+def frames(res: dict, t: int, side: str) -> list[float]:
+    """Frame times (ms) of one side of a case at ``t`` threads, as the ratio takes them: persp
+    into reused outputs where it has ``out=`` (else fresh), llvmpipe with upload and readback."""
+    r = res["threads"][t][side]
+    if side == "llvmpipe":
+        return per_frame(r, ("upload", "draw", "readback"))
+    return per_frame(r["reused"] or r["fresh"], ("raster", "interp"))
+
+
+# Issue 3's targets: frame-time ratio at 2 threads, S1-4K's G-buffer against the memory floor at
+# 2 threads, and the 1 -> 2 thread speed-up on S1-S3.
+RATIO_TARGET, FLOOR_TARGET, SCALING_TARGET = 0.5, 2.0, 1.7
+SCALING_SCENES = ("S1-4K", "S1-1080", "S2", "S2-cull", "S3")
+
+
+def targets(results: dict, args: argparse.Namespace) -> list[list[str]]:
+    """Rows ``[target, scene, measured, met]`` for the targets this run measured (medians)."""
+    rows, cases = [], results["cases"]
+    verdict = lambda ok: "yes" if ok else "NO"
+    if 2 in args.threads:
+        for case, res in cases.items():
+            ratio = median(frames(res, 2, "persp")) / median(frames(res, 2, "llvmpipe"))
+            rows.append([f"persp / llvmpipe <= {RATIO_TARGET}", case, f"{ratio:.2f}", verdict(ratio <= RATIO_TARGET)])
+        if "floor" in results and 2 in results["floor"]["threads"]:
+            _, fms = floor.best(results["floor"]["threads"][2])
+            p = cases["S1-4K"]["threads"][2]["persp"]
+            x = median((p["reused"] or p["fresh"])["raster"]) / fms
+            rows.append([f"G-buffer / memory floor <= {FLOOR_TARGET}x", "S1-4K", f"{x:.2f}x", verdict(x <= FLOOR_TARGET)])
+    if 1 in args.threads and 2 in args.threads:
+        for case in (c for c in SCALING_SCENES if c in cases):
+            x = median(frames(cases[case], 1, "persp")) / median(frames(cases[case], 2, "persp"))
+            rows.append([f"1 -> 2 threads >= {SCALING_TARGET}x", case, f"{x:.2f}x", verdict(x >= SCALING_TARGET)])
+    return rows
+
+
 def report(results: dict, args: argparse.Namespace) -> str:
     md = args.markdown
     out = [f"Machine: {results['machine']}", f"llvmpipe: {'; '.join(results['renderers'])}", ""]
@@ -208,9 +243,8 @@ def report(results: dict, args: argparse.Namespace) -> str:
             p, gl = r["persp"], r["llvmpipe"]
             fresh = per_frame(p["fresh"], ("raster", "interp"))
             reused = per_frame(p["reused"], ("raster", "interp")) if p["reused"] else None
-            gl_full = per_frame(gl, ("upload", "draw", "readback"))
-            gl_noread = per_frame(gl, ("upload", "draw"))
-            best = reused or fresh
+            gl_full, gl_noread = frames(res, t, "llvmpipe"), per_frame(gl, ("upload", "draw"))
+            best = frames(res, t, "persp")
             sec = median(best) / 1e3
             raster = median((p["reused"] or p["fresh"])["raster"])
             rows.append([case, str(t), stat(reused), stat(fresh), f"{raster:.1f}", stat(gl_full), stat(gl_noread),
@@ -231,13 +265,9 @@ def report(results: dict, args: argparse.Namespace) -> str:
         for case, res in results["cases"].items():
             sp = []
             for side in ("persp", "llvmpipe"):
-                def frame(t):
-                    r = res["threads"][t][side]
-                    if side == "llvmpipe":
-                        return per_frame(r, ("upload", "draw", "readback"))
-                    return per_frame(r["reused"] or r["fresh"], ("raster", "interp"))
-                sp.append(f"{median(frame(lo)) / median(frame(hi)):.2f}x")
-                sp.append(f"{min(frame(lo)) / min(frame(hi)):.2f}x")
+                few, many = frames(res, lo, side), frames(res, hi, side)
+                sp.append(f"{median(few) / median(many):.2f}x")
+                sp.append(f"{min(few) / min(many):.2f}x")
             rows.append([case] + sp)
         out += ["", f"Speed-up from {lo} to {hi} threads:", table(["scene", "persp", "persp by min", "llvmpipe", "llvmpipe by min"], rows, md)]
 
@@ -277,6 +307,12 @@ def report(results: dict, args: argparse.Namespace) -> str:
                f"interpolate {'yes' if interp and all(interp) else 'no (a new array each frame)'}.")
     out.append(f"Load average at the end: {load_average():.2f} (it counts the bench itself, up to one per "
                "thread it ran; more than that means something else was running and the numbers are noisy).")
+    # The quick scenes are small stand-ins: the targets are for the standard ones.
+    rows = [] if args.quick else targets(results, args)
+    if rows:
+        missed = [f"{r[1]} ({r[0]}: {r[2]})" for r in rows if r[3] != "yes"]
+        out += ["", "Issue 3's targets in this run (medians):", table(["target", "scene", "measured", "met"], rows, md),
+                f"Met {len(rows) - len(missed)} of {len(rows)}" + (f"; missed: {'; '.join(missed)}." if missed else ".")]
     return "\n".join(out)
 
 

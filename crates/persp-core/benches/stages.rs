@@ -1,9 +1,11 @@
 //! criterion benches of the hot stages, for a developer's loop (`cargo bench -p persp-core`):
 //! setup-bound (many tiny triangles), coverage-and-resolve-bound (two full-screen triangles at
-//! depth), and interpolation per pixel. The side-by-side comparison with llvmpipe is
+//! depth), interpolation per pixel, and trilinear texturing straight from the G-buffer (a
+//! ground plane to the horizon, as S4). The side-by-side comparison with llvmpipe is
 //! `scripts/bench.sh`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use persp_core::texture::{ColorSpace, Sampler, Texture, texture_fragments_into};
 use persp_core::*;
 
 /// A grid of `n x n` quads (2 n^2 triangles) filling the view, tilted in depth.
@@ -57,6 +59,20 @@ fn stages(c: &mut Criterion) {
     let mut out = vec![0.0; res.pixels() * 4];
     group.bench_function("interpolate: 4 channels, 1080p", |b| {
         b.iter(|| interpolate_into(frags.view(), &tri, attr, InterpMode::Perspective, Some(1), &mut out).unwrap())
+    });
+
+    // Texturing per pixel: a plane from the bottom edge to the horizon over the lower half, uv
+    // repeating 40 times along it, a 1024 x 1024 RGBA checker (every level of detail).
+    let pos = [[-1.0, -1.0, 0.0, 1.0], [1.0, -1.0, 0.0, 1.0], [400.0, 0.02, 0.999, 400.0], [-400.0, 0.02, 0.999, 400.0]];
+    let tri = [[0u32, 1, 2], [0, 2, 3]];
+    let uv = [[0.0, 0.0], [4.0, 0.0], [4.0, 40.0], [0.0, 40.0]];
+    let mesh = ClipMesh::new(&pos, &tri).unwrap();
+    let frags = rasterize(&mesh, res, &opts).unwrap();
+    let texels: Vec<u8> = (0..1024 * 1024).flat_map(|i| if (i % 1024 / 64 + i / 1024 / 64) % 2 == 0 { [230u8; 4] } else { [20; 4] }).collect();
+    let tex = Texture::from_u8(&texels, 1024, 1024, 4, ColorSpace::Srgb).unwrap();
+    let mut out = vec![0.0; res.pixels() * 4];
+    group.bench_function("texture_fragments: trilinear RGBA 1024^2, ground plane, 1080p", |b| {
+        b.iter(|| texture_fragments_into(&tex, frags.view(), &tri, &uv, &Sampler::default(), Some(1), &mut out).unwrap())
     });
     group.finish();
 }

@@ -227,8 +227,9 @@ impl Fragments {
 }
 
 /// The runs of equal ids in `ids[cols]`, left to right: `(id, columns)`. Pixels of one run share
-/// their triangle's data, which the per-pixel passes over a G-buffer row look up once a run.
-pub(crate) fn id_runs(ids: &[i32], cols: std::ops::Range<usize>) -> impl Iterator<Item = (i32, std::ops::Range<usize>)> + '_ {
+/// their triangle's data, which the per-pixel passes over a row of ids (a G-buffer's, or a
+/// tile's in resolve) look up once a run.
+pub(crate) fn id_runs<T: Copy + PartialEq>(ids: &[T], cols: std::ops::Range<usize>) -> impl Iterator<Item = (T, std::ops::Range<usize>)> + '_ {
     let end = cols.end;
     let mut start = cols.start;
     std::iter::from_fn(move || {

@@ -18,7 +18,7 @@
 //! written where it is resolved, a wholly covered tile's straight from the vector registers.
 
 use crate::binning::{BATCH_TRIANGLES, TILE_W};
-use crate::fragments::GBufferMut;
+use crate::fragments::{GBufferMut, id_runs};
 use crate::raster::{EMPTY, SolePiece, TileScratch};
 use crate::setup::{Plane, SetupBatch};
 use crate::store::{self, PiecewiseCopy, Stores};
@@ -239,16 +239,12 @@ fn resolve_tile_row<const AVX2: bool>(
         None => {
             let ids = &tile.id[local * TILE_W..][..n];
             out.depth.copy_from_slice(&tile.depth[local * TILE_W..][..n]);
-            let mut start = 0;
-            while start < n {
-                let id = ids[start];
-                let end = start + ids[start..].iter().position(|&v| v != id).unwrap_or(n - start);
+            for (id, run) in id_runs(ids, 0..n) {
                 if id == EMPTY {
-                    clear(out, start..end);
+                    clear(out, run);
                 } else {
-                    resolve_triangle::<AVX2>(id, row, first_col, batches, out, weights, start..end);
+                    resolve_triangle::<AVX2>(id, row, first_col, batches, out, weights, run);
                 }
-                start = end;
             }
         }
     }

@@ -240,6 +240,7 @@ impl Rows<'_> {
     #[cfg(target_arch = "x86_64")]
     fn stream_row4(&self, row: usize, out: &mut [f32]) -> Option<usize> {
         use std::arch::x86_64::*;
+        use crate::simd::weighted_sum4;
         let Rows { frags, tri, attr, mode } = *self;
         let width = frags.res.width();
         assert!(out.len() == width * 4 && (out.as_ptr() as usize).is_multiple_of(16));
@@ -248,10 +249,6 @@ impl Rows<'_> {
         // SAFETY: (the stores) `col < width`: the four floats from 4 col are within `out`, and
         // 16-byte aligned as `out` is (asserted). SSE is part of the x86_64 baseline.
         let put = |col: usize, v: __m128| unsafe { _mm_stream_ps(dst.add(4 * col), v) };
-        let blend4 = |w: [f32; 3], a: &[__m128; 3]| unsafe {
-            let term = |k: usize| _mm_mul_ps(_mm_set1_ps(w[k]), a[k]);
-            _mm_add_ps(_mm_add_ps(term(0), term(1)), term(2))
-        };
         let mut first_bad = None;
         for (t, run) in id_runs(&frags.tri_id[row * width..][..width], 0..width) {
             if t < 0 || t as usize >= tri.len() {
@@ -266,8 +263,8 @@ impl Rows<'_> {
             let a = tri[t as usize].map(|v| unsafe { _mm_loadu_ps(attr.row(v).as_ptr()) });
             match mode {
                 InterpMode::Flat => run.for_each(|col| put(col, a[0])),
-                InterpMode::Perspective => run.for_each(|col| put(col, blend4(bary[col], &a))),
-                InterpMode::Affine => run.for_each(|col| put(col, blend4(affine_weights(frags, t as u32, row * width + col, row, col), &a))),
+                InterpMode::Perspective => run.for_each(|col| put(col, weighted_sum4(bary[col], &a))),
+                InterpMode::Affine => run.for_each(|col| put(col, weighted_sum4(affine_weights(frags, t as u32, row * width + col, row, col), &a))),
             }
         }
         first_bad

@@ -35,3 +35,21 @@ pub fn cpu_is_amd() -> bool {
         }
     })
 }
+
+/// `(w0 v0 + w1 v1) + ...` of four-lane vectors, left to right, in SSE (part of the x86_64
+/// baseline): the operations of the per-channel scalar sums in their order, so the same bits.
+/// Blends four-channel attributes (`interpolate`) and texels (`texture::sample`).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn weighted_sum4<const N: usize>(w: [f32; N], v: &[std::arch::x86_64::__m128; N]) -> std::arch::x86_64::__m128 {
+    use std::arch::x86_64::*;
+    assert!(N >= 1);
+    // SAFETY: SSE is part of the x86_64 baseline.
+    unsafe {
+        let mut sum = _mm_mul_ps(_mm_set1_ps(w[0]), v[0]);
+        for k in 1..N {
+            sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(w[k]), v[k]));
+        }
+        sum
+    }
+}

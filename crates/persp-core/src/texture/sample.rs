@@ -472,22 +472,18 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
     }
 }
 
-/// `(w0 t0 + w1 t1) + ...` for 4-channel texels, the four channels in one SSE register (SSE is
-/// part of x86_64): the scalar expression's operations in its order, so the same bits.
+/// `(w0 t0 + w1 t1) + ...` for 4-channel texels, the four channels in one SSE register
+/// ([`crate::simd::weighted_sum4`]): the same bits as the per-channel expression.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn blend_sse<const C: usize, const N: usize>(t: [[f32; C]; N], w: [f32; N]) -> [f32; C] {
     use std::arch::x86_64::*;
-    assert!(C == 4 && N >= 1);
+    assert!(C == 4);
     let mut out = [0.0f32; C];
     // SAFETY: every array holds 4 floats (asserted), read and written unaligned.
     unsafe {
-        let term = |k: usize| _mm_mul_ps(_mm_set1_ps(w[k]), _mm_loadu_ps(t[k].as_ptr()));
-        let mut sum = term(0);
-        for k in 1..N {
-            sum = _mm_add_ps(sum, term(k));
-        }
-        _mm_storeu_ps(out.as_mut_ptr(), sum);
+        let texels = t.map(|t| _mm_loadu_ps(t.as_ptr()));
+        _mm_storeu_ps(out.as_mut_ptr(), crate::simd::weighted_sum4(w, &texels));
     }
     out
 }

@@ -208,6 +208,12 @@ def frames(res: dict, t: int, side: str) -> list[float]:
     return per_frame(r["reused"] or r["fresh"], ("raster", "interp"))
 
 
+def raster_ms(res: dict, t: int) -> float:
+    """The median rasterize part (ms) of persp's frames in :func:`frames`."""
+    p = res["threads"][t]["persp"]
+    return median((p["reused"] or p["fresh"])["raster"])
+
+
 # Issue 3's targets: frame-time ratio at 2 threads, S1-4K's G-buffer against the memory floor at
 # 2 threads, and the 1 -> 2 thread speed-up on S1-S3.
 RATIO_TARGET, FLOOR_TARGET, SCALING_TARGET = 0.5, 2.0, 1.7
@@ -224,8 +230,7 @@ def targets(results: dict, args: argparse.Namespace) -> list[list[str]]:
             rows.append([f"persp / llvmpipe <= {RATIO_TARGET}", case, f"{ratio:.2f}", verdict(ratio <= RATIO_TARGET)])
         if "floor" in results and 2 in results["floor"]["threads"]:
             _, fms = floor.best(results["floor"]["threads"][2])
-            p = cases["S1-4K"]["threads"][2]["persp"]
-            x = median((p["reused"] or p["fresh"])["raster"]) / fms
+            x = raster_ms(cases["S1-4K"], 2) / fms
             rows.append([f"G-buffer / memory floor <= {FLOOR_TARGET}x", "S1-4K", f"{x:.2f}x", verdict(x <= FLOOR_TARGET)])
     if 1 in args.threads and 2 in args.threads:
         for case in (c for c in SCALING_SCENES if c in cases):
@@ -246,7 +251,7 @@ def report(results: dict, args: argparse.Namespace) -> str:
             gl_full, gl_noread = frames(res, t, "llvmpipe"), per_frame(gl, ("upload", "draw"))
             best = frames(res, t, "persp")
             sec = median(best) / 1e3
-            raster = median((p["reused"] or p["fresh"])["raster"])
+            raster = raster_ms(res, t)
             rows.append([case, str(t), stat(reused), stat(fresh), f"{raster:.1f}", stat(gl_full), stat(gl_noread),
                          f"{median(best) / median(gl_full):.2f}", f"{min(best) / min(gl_full):.2f}",
                          f"{res['triangles'] / sec / 1e6:.3g}",
@@ -277,8 +282,7 @@ def report(results: dict, args: argparse.Namespace) -> str:
         rows = []
         for t, methods in f["threads"].items():
             name, fms = floor.best(methods)
-            p = s1["threads"][t]["persp"]
-            raster = median((p["reused"] or p["fresh"])["raster"])
+            raster = raster_ms(s1, t)
             rows.append([str(t), f"{fms:.1f} ({name})", f"{f['bytes'] / fms / 1e6:.1f}", f"{raster:.1f}", f"{raster / fms:.2f}"])
         out += ["", f"Memory-write floor for S1-4K's G-buffer ({f['bytes'] / 1e6:.0f} MB, "
                 f"{floor.GBUFFER_BYTES_PER_PIXEL} B/px), pre-faulted, non-zero bytes (floor.py says why):",

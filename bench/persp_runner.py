@@ -106,7 +106,6 @@ class PerspRunner:
             out["attr"] = self.attr_out
         return out
 
-
     def time(self, frames: int, warmup: int) -> dict:
         """``warmup`` untimed then ``frames`` timed frames, fresh then (where persp allows) reused:
         ``{"fresh": {"raster": [ms], "interp": [ms]}, "reused": {...} | None}``."""

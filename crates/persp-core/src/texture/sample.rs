@@ -288,11 +288,13 @@ fn by_wrap<const C: usize, F: Setting<Filter>, J: SampleJob>(tex: &Texture, samp
         job: J,
     ) {
         let border = std::array::from_fn(|k| sampler.border[k]);
-        let mut sizes = [[0.0; 2]; MAX_LEVELS];
-        for (size, level) in sizes.iter_mut().zip(tex.levels()) {
-            *size = [level.width as f64, level.height as f64];
+        let mut levels = [LevelView::EMPTY; MAX_LEVELS];
+        for (view, level) in levels.iter_mut().zip(tex.levels()) {
+            *view = LevelView::of(level);
         }
-        job.run(&Reader::<C, F, U, V> { tex, sizes, filter, wrap, max_anisotropy: sampler.max_anisotropy, border });
+        let (last, width, height) = (tex.levels().len() - 1, tex.width(), tex.height());
+        let max_anisotropy = sampler.max_anisotropy;
+        job.run(&Reader::<C, F, U, V> { levels, last, width, height, filter, wrap, max_anisotropy, border });
     }
     match sampler.wrap {
         [Wrap::Repeat, Wrap::Repeat] => go::<C, F, _, _, J>(tex, sampler, filter, (Fixed::<0>, Fixed::<0>), job),
@@ -319,11 +321,37 @@ fn floor_split(x: f64) -> (i64, f64) {
     (unsafe { whole.to_int_unchecked::<i64>() }, x - whole)
 }
 
+/// One mip level as the per-sample code reads it: a flat copy of what it needs, so that a read
+/// goes through no `Vec` of levels and no bounds check.
+#[derive(Clone, Copy)]
+struct LevelView<'a> {
+    /// `width * height * C` values, row-major.
+    texels: &'a [f32],
+    width: usize,
+    height: usize,
+    /// `[width, height]` as f64 (converting per sample costs several instructions).
+    size: [f64; 2],
+}
+
+impl<'a> LevelView<'a> {
+    /// The slots past a texture's last level (never read).
+    const EMPTY: LevelView<'static> = LevelView { texels: &[], width: 0, height: 0, size: [0.0; 2] };
+
+    fn of(level: &'a Level) -> LevelView<'a> {
+        let (width, height) = (level.width, level.height);
+        LevelView { texels: &level.data, width, height, size: [width as f64, height as f64] }
+    }
+}
+
 /// A texture and sampler settings for `C` channels: the per-sample code, with no allocation.
 struct Reader<'a, const C: usize, F, U, V> {
-    tex: &'a Texture,
-    /// `[width, height]` of each level as f64 (converting per sample costs several instructions).
-    sizes: [[f64; 2]; MAX_LEVELS],
+    /// The texture's levels, then [`LevelView::EMPTY`].
+    levels: [LevelView<'a>; MAX_LEVELS],
+    /// The last level's number `q`.
+    last: usize,
+    /// Level 0's size.
+    width: usize,
+    height: usize,
     filter: F,
     wrap: (U, V),
     max_anisotropy: u32,
@@ -333,7 +361,7 @@ struct Reader<'a, const C: usize, F, U, V> {
 impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Sample<C> for Reader<'_, C, F, U, V> {
     #[inline(always)]
     fn sample_batch(&self, uv: &[[f32; 2]], derivatives: Option<UvDerivatives>, out: &mut [f32]) {
-        let (n, w, h) = (uv.len(), self.tex.width(), self.tex.height());
+        let (n, w, h) = (uv.len(), self.width, self.height);
         // Plain arrays of small values: a struct per sample here costs store-forwarding stalls.
         let mut lods = [Blend::LEVEL_0; BATCH];
         match (derivatives, self.filter.get()) {
@@ -408,13 +436,24 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
         }
     }
 
+    /// The level `l <= q` (the callers clamp it).
+    #[inline(always)]
+    fn level(&self, l: usize) -> &LevelView<'_> {
+        debug_assert!(l <= self.last);
+        // SAFETY: `l <= q < MAX_LEVELS` (`q` is the last level of a texture, at most `MAX_LEVELS`).
+        unsafe { self.levels.get_unchecked(l) }
+    }
+
     /// The texel at wrapped indices `(i, j)` of `level`, or the border color.
     #[inline(always)]
-    fn texel(&self, level: &Level, i: Option<usize>, j: Option<usize>) -> [f32; C] {
+    fn texel(&self, level: &LevelView, i: Option<usize>, j: Option<usize>) -> [f32; C] {
         match (i, j) {
             (Some(i), Some(j)) => {
-                let t = &level.data[(j * level.width + i) * C..][..C];
-                std::array::from_fn(|k| t[k])
+                let at = (j * level.width + i) * C;
+                debug_assert!(i < level.width && j < level.height && at + C <= level.texels.len());
+                // SAFETY: `Wrap::index` returns indices within the side it was given (`i < width`,
+                // `j < height`), and the level holds `width * height * C` values.
+                std::array::from_fn(|k| unsafe { *level.texels.get_unchecked(at + k) })
             }
             _ => self.border,
         }
@@ -424,7 +463,8 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
     #[inline(always)]
     fn nearest(&self, u: f64, v: f64) -> [f32; C] {
         let (wu, wv) = (self.wrap.0.get(), self.wrap.1.get());
-        let (level, [w, h]) = (&self.tex.levels()[0], self.sizes[0]);
+        let level = self.level(0);
+        let [w, h] = level.size;
         let i = wu.index(floor_split(u * w).0, level.width);
         let j = wv.index(floor_split(v * h).0, level.height);
         self.texel(level, i, j)
@@ -433,7 +473,8 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
     #[inline(always)]
     fn bilinear(&self, l: usize, u: f64, v: f64) -> [f32; C] {
         let (wu, wv) = (self.wrap.0.get(), self.wrap.1.get());
-        let (level, [w, h]) = (&self.tex.levels()[l], self.sizes[l]);
+        let level = self.level(l);
+        let [w, h] = level.size;
         let ((i, a), (j, b)) = (floor_split(u * w - 0.5), floor_split(v * h - 0.5));
         let (a, b) = (a as f32, b as f32);
         let (i0, i1) = (wu.index(i, level.width), wu.index(i + 1, level.width));
@@ -457,7 +498,7 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
         if lod.level < 0 || (lod.level == 0 && f == 0.0) || f.is_nan() {
             return self.bilinear(0, u, v);
         }
-        let q = self.tex.levels().len() - 1;
+        let q = self.last;
         let d1 = (lod.level as usize).min(q);
         let t1 = self.bilinear(d1, u, v);
         if d1 == q || f == 0.0 {

@@ -37,7 +37,8 @@ impl Wrap {
     /// Every mode, in the order the sampler's compile-time settings number them.
     pub const ALL: [Wrap; 4] = [Wrap::Repeat, Wrap::ClampToEdge, Wrap::Mirror, Wrap::Border];
 
-    /// The texel that index `i` reads on a side of `n` texels, or `None` for the border color.
+    /// The texel that index `i` reads on a side of `n >= 1` texels, or `None` for the border
+    /// color. A returned index is always below `n`: the sampler reads texels unchecked on that.
     ///
     /// ```
     /// use persp_core::texture::Wrap;

@@ -237,9 +237,56 @@ pub(crate) fn id_runs<T: Copy + PartialEq>(ids: &[T], cols: std::ops::Range<usiz
             return None;
         }
         let t = ids[start];
-        let stop = start + ids[start..end].iter().position(|&v| v != t).unwrap_or(end - start);
+        let stop = start + run_length(&ids[start..end], t);
         let run = start..stop;
         start = stop;
         Some((t, run))
     })
+}
+
+/// How many ids at the start of `ids` equal `t`: eight at a time, each eight compared at once
+/// into a bit mask of the ids that differ (one vector compare), whose lowest set bit ends the
+/// run. Runs are long on large triangles, where a one-by-one scan cost S4's texturing 6% of its
+/// time; and the run's end is found in one branch, where short runs (resolve's tile rows on S3)
+/// would pay a misprediction for every extra loop that ends on it.
+#[inline(always)]
+fn run_length<T: Copy + PartialEq>(ids: &[T], t: T) -> usize {
+    let mut chunks = ids.chunks_exact(8);
+    let mut n = 0;
+    for chunk in &mut chunks {
+        let differ = chunk.iter().enumerate().fold(0u32, |mask, (k, &v)| mask | ((v != t) as u32) << k);
+        if differ != 0 {
+            return n + differ.trailing_zeros() as usize;
+        }
+        n += 8;
+    }
+    let rest = chunks.remainder();
+    n + rest.iter().position(|&v| v != t).unwrap_or(rest.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs of every length around the eight-at-a-time step, against a one-by-one grouping.
+    #[test]
+    fn id_runs_match_a_one_by_one_grouping() {
+        let mut state = 7u32;
+        let mut ids = Vec::new();
+        while ids.len() < 5000 {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let (len, id) = ((state >> 8) % 27, (state >> 20) % 3);
+            ids.extend(std::iter::repeat_n(id as i32 - 1, len as usize));
+        }
+        for cols in [0..ids.len(), 3..ids.len() - 5, 100..109, 8..8] {
+            let mut expected: Vec<(i32, std::ops::Range<usize>)> = Vec::new();
+            for col in cols.clone() {
+                match expected.last_mut() {
+                    Some((id, run)) if *id == ids[col] => run.end = col + 1,
+                    _ => expected.push((ids[col], col..col + 1)),
+                }
+            }
+            assert_eq!(id_runs(&ids, cols.clone()).collect::<Vec<_>>(), expected, "{cols:?}");
+        }
+    }
 }

@@ -215,10 +215,12 @@ impl Rows<'_> {
                 }
                 reader.sample_batch(&at[..n], Some((&dx[..n], &dy[..n])), texels);
                 // Overflowed values (from huge per-vertex ones) were sampled harmlessly; they
-                // make the call an error.
-                let bad = (0..n).find(|&k| ![at[k], dx[k], dy[k]].as_flattened().iter().all(|v| v.is_finite()));
-                if let Some(k) = bad {
-                    non_finite = non_finite.or(Some(row * width + cols.start + k));
+                // make the call an error. The whole batch is checked at once (it vectorizes),
+                // and searched only when it fails.
+                let finite = |v: &[[f32; 2]]| v.as_flattened().iter().fold(true, |all, x| all & x.is_finite());
+                if !(finite(&at[..n]) & finite(&dx[..n]) & finite(&dy[..n])) {
+                    let bad = (0..n).find(|&k| !(finite(&at[k..=k]) & finite(&dx[k..=k]) & finite(&dy[k..=k])));
+                    non_finite = non_finite.or(bad.map(|k| row * width + cols.start + k));
                 }
             }
         }

@@ -364,11 +364,17 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Sam
         let (n, w, h) = (uv.len(), self.width, self.height);
         // Plain arrays of small values: a struct per sample here costs store-forwarding stalls.
         let mut lods = [Blend::LEVEL_0; BATCH];
+        let settle = |lods: &mut [Blend]| {
+            for lod in lods {
+                *lod = lod.settled(self.last);
+            }
+        };
         match (derivatives, self.filter.get()) {
             (Some((dx, dy)), Filter::Trilinear) => {
                 for ((lod, dx), dy) in lods[..n].iter_mut().zip(dx).zip(dy) {
                     *lod = Blend::of(isotropic_lod(*dx, *dy, w, h));
                 }
+                settle(&mut lods[..n]);
             }
             (Some((dx, dy)), Filter::Anisotropic) => {
                 // Probes and major axis: only this filter fills (and pays for) them.
@@ -377,6 +383,7 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Sam
                     let f = anisotropic_footprint(*dx, *dy, w, h, self.max_anisotropy);
                     (*lod, *axis) = (Blend::of(f.lod), (f.probes, f.major));
                 }
+                settle(&mut lods[..n]);
                 for (((texel, uv), lod), axis) in out.chunks_exact_mut(C).zip(uv).zip(lods).zip(axes) {
                     texel.copy_from_slice(&self.filtered(*uv, lod, axis));
                 }
@@ -390,7 +397,7 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Sam
     }
 }
 
-/// A level of detail as the blend uses it: `floor(lambda)` and `frac(lambda)` rounded to f32.
+/// The levels a trilinear read blends: `level` and, with weight `frac` (0: not read), `level + 1`.
 #[derive(Clone, Copy)]
 struct Blend {
     level: i32,
@@ -398,12 +405,26 @@ struct Blend {
 }
 
 impl Blend {
-    /// Level 0 without blending (magnification, or no derivatives).
-    const LEVEL_0: Blend = Blend { level: i32::MIN, frac: 0.0 };
+    /// Level 0 alone (magnification, or no derivatives).
+    const LEVEL_0: Blend = Blend { level: 0, frac: 0.0 };
 
+    /// `floor(lambda)` and `frac(lambda)` rounded to f32, not yet [`Blend::settled`].
     #[inline(always)]
     fn of(lod: Lod) -> Blend {
         Blend { level: lod.level, frac: lod.frac as f32 }
+    }
+
+    /// Levels `floor(lambda)` and `floor(lambda) + 1` blended by `frac(lambda)`; level 0 alone for
+    /// `lambda <= 0` (magnification) or NaN, the last level `last` alone for `lambda >= last`.
+    ///
+    /// Done in a loop of its own after the level-of-detail loop (in that loop, it stops the
+    /// loop from vectorizing; alone, it vectorizes), so that the texel reads branch only on
+    /// `frac == 0`.
+    #[inline(always)]
+    fn settled(self, last: usize) -> Blend {
+        let level = self.level.clamp(0, last as i32);
+        let alone = (self.level < 0) | self.frac.is_nan() | (level == last as i32);
+        Blend { level, frac: if alone { 0.0 } else { self.frac } }
     }
 }
 
@@ -490,21 +511,15 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
         std::array::from_fn(|k| weights[0] * t00[k] + weights[1] * t10[k] + weights[2] * t01[k] + weights[3] * t11[k])
     }
 
-    /// Levels `floor(lambda)` and `floor(lambda) + 1` blended by `frac(lambda)`; level 0 for
-    /// `lambda <= 0` (magnification) or NaN, the last level `q` for `lambda >= q`.
+    /// The levels of `lod` ([`Blend::of`]) read bilinearly and blended.
     #[inline(always)]
     fn trilinear(&self, lod: Blend, u: f64, v: f64) -> [f32; C] {
-        let f = lod.frac;
-        if lod.level < 0 || (lod.level == 0 && f == 0.0) || f.is_nan() {
-            return self.bilinear(0, u, v);
-        }
-        let q = self.last;
-        let d1 = (lod.level as usize).min(q);
-        let t1 = self.bilinear(d1, u, v);
-        if d1 == q || f == 0.0 {
+        let (f, l) = (lod.frac, lod.level as usize);
+        let t1 = self.bilinear(l, u, v);
+        if f == 0.0 {
             return t1;
         }
-        let t2 = self.bilinear(d1 + 1, u, v);
+        let t2 = self.bilinear(l + 1, u, v);
         #[cfg(target_arch = "x86_64")]
         if C == 4 {
             return blend_sse([t1, t2], [1.0 - f, f]);

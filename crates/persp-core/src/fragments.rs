@@ -229,19 +229,31 @@ impl Fragments {
 /// The runs of equal ids in `ids[cols]`, left to right: `(id, columns)`. Pixels of one run share
 /// their triangle's data, which the per-pixel passes over a row of ids (a G-buffer's, or a
 /// tile's in resolve) look up once a run.
-pub(crate) fn id_runs<T: Copy + PartialEq>(ids: &[T], cols: std::ops::Range<usize>) -> impl Iterator<Item = (T, std::ops::Range<usize>)> + '_ {
-    let end = cols.end;
-    let mut start = cols.start;
-    std::iter::from_fn(move || {
+pub(crate) fn id_runs<T: Copy + PartialEq>(ids: &[T], cols: std::ops::Range<usize>) -> IdRuns<'_, T> {
+    IdRuns { ids, start: cols.start, end: cols.end }
+}
+
+/// [`id_runs`]' iterator: a type of its own, so that its `next` inlines into the vector builds of
+/// the loops that call it (a closure did not, and was compiled without AVX2).
+pub(crate) struct IdRuns<'a, T> {
+    ids: &'a [T],
+    start: usize,
+    end: usize,
+}
+
+impl<T: Copy + PartialEq> Iterator for IdRuns<'_, T> {
+    type Item = (T, std::ops::Range<usize>);
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<Self::Item> {
+        let (start, end) = (self.start, self.end);
         if start >= end {
             return None;
         }
-        let t = ids[start];
-        let stop = start + run_length(&ids[start..end], t);
-        let run = start..stop;
-        start = stop;
-        Some((t, run))
-    })
+        let t = self.ids[start];
+        self.start = start + run_length(&self.ids[start..end], t);
+        Some((t, start..self.start))
+    }
 }
 
 /// How many ids at the start of `ids` equal `t`: eight at a time, each eight compared at once

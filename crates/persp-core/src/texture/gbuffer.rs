@@ -172,18 +172,18 @@ impl Rows<'_> {
             // SAFETY: the CPU supports AVX2 (checked at run time just above).
             return unsafe { self.fill_avx2(reader, row, dst) };
         }
-        self.fill_row(reader, row, dst)
+        self.fill_row::<C, R, false>(reader, row, dst)
     }
 
     /// The same code compiled for AVX2 (no FMA, so the same bytes).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn fill_avx2<const C: usize, R: Sample<C>>(&self, reader: &R, row: usize, dst: &mut [f32]) {
-        self.fill_row(reader, row, dst)
+        self.fill_row::<C, R, true>(reader, row, dst)
     }
 
     #[inline(always)]
-    fn fill_row<const C: usize, R: Sample<C>>(&self, reader: &R, row: usize, dst: &mut [f32]) {
+    fn fill_row<const C: usize, R: Sample<C>, const AVX2: bool>(&self, reader: &R, row: usize, dst: &mut [f32]) {
         let Rows { frags, tri, uv, faults } = *self;
         let width = frags.res.width();
         let ids = &frags.tri_id[row * width..][..width];
@@ -213,7 +213,7 @@ impl Rows<'_> {
                 if let Some(planes) = &planes {
                     perspective_pair_gradients(planes, row, cols.clone(), us, vs, &mut dx, &mut dy);
                 }
-                reader.sample_batch(&at[..n], Some((&dx[..n], &dy[..n])), texels);
+                reader.sample_batch::<AVX2>(&at[..n], Some((&dx[..n], &dy[..n])), texels);
                 // Overflowed values (from huge per-vertex ones) were sampled harmlessly; they
                 // make the call an error. The whole batch is checked at once (it vectorizes),
                 // and searched only when it fails.
@@ -247,7 +247,7 @@ mod tests {
         fn run<const C: usize, R: Sample<C>>(self, reader: &R) {
             let [a, b] = self.out;
             for (row, (a, b)) in a.chunks_mut(self.width * C).zip(b.chunks_mut(self.width * C)).enumerate() {
-                self.rows.fill_row(reader, row, a);
+                self.rows.fill_row::<C, R, false>(reader, row, a);
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: the caller checked that the CPU has AVX2.
                 unsafe {
@@ -273,10 +273,11 @@ mod tests {
         let uv = [[0.0, 0.0], [3.0, 0.0], [3.0, 40.0], [0.0, 40.0]];
         let faults = Faults { bad_id: AtomicUsize::new(usize::MAX), non_finite: AtomicUsize::new(usize::MAX) };
         let rows = Rows { frags: frags.view(), tri: &tri, uv: &uv, faults: &faults };
-        // RGB and RGBA, each wrap mode alone and paired with another.
-        for c in [3, 4] {
-            let texels: Vec<u8> = (0..29 * 31 * c).map(|i| (i * 37 % 256) as u8).collect();
-            let tex = Texture::from_u8(&texels, 29, 31, c, ColorSpace::Srgb).unwrap();
+        // RGB and RGBA, sides of any length and powers of two (which the AVX2 build reads eight
+        // samples at a time, `quads8`), each wrap mode alone and paired with another.
+        for (c, (tw, th)) in [(3, (29, 31)), (4, (29, 31)), (4, (32, 16))] {
+            let texels: Vec<u8> = (0..tw * th * c).map(|i| (i * 37 % 256) as u8).collect();
+            let tex = Texture::from_u8(&texels, tw, th, c, ColorSpace::Srgb).unwrap();
             for filter in [Filter::Nearest, Filter::Bilinear, Filter::Trilinear, Filter::Anisotropic] {
                 for wrap in [Wrap::Repeat, Wrap::ClampToEdge, Wrap::Mirror, Wrap::Border] {
                     for wraps in [[wrap, Wrap::Mirror], [wrap; 2]] {

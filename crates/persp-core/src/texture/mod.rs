@@ -18,6 +18,7 @@
 pub mod gbuffer;
 pub mod lod;
 pub mod mip;
+mod quads8;
 pub mod sample;
 pub mod wrap;
 

@@ -161,7 +161,7 @@ impl SampleJob for Points<'_> {
                 unsafe { sample_chunk_avx2(reader, uv, derivatives, first, out) };
                 return;
             }
-            sample_chunk(reader, uv, derivatives, first, out);
+            sample_chunk::<C, R, false>(reader, uv, derivatives, first, out);
         });
     }
 }
@@ -177,12 +177,12 @@ fn sample_chunk_avx2<const C: usize, R: Sample<C>>(
     first: usize,
     out: &mut [f32],
 ) {
-    sample_chunk(reader, uv, derivatives, first, out);
+    sample_chunk::<C, R, true>(reader, uv, derivatives, first, out);
 }
 
 /// Samples `uv[first..]` into `out` (as many samples as it holds), batch by batch.
 #[inline(always)]
-fn sample_chunk<const C: usize, R: Sample<C>>(
+fn sample_chunk<const C: usize, R: Sample<C>, const AVX2: bool>(
     reader: &R,
     uv: &[[f32; 2]],
     derivatives: Option<UvDerivatives>,
@@ -192,7 +192,7 @@ fn sample_chunk<const C: usize, R: Sample<C>>(
     for (n, out) in out.chunks_mut(BATCH * C).enumerate() {
         let points = first + n * BATCH..first + n * BATCH + out.len() / C;
         let derivatives = derivatives.map(|(dx, dy)| (&dx[points.clone()], &dy[points.clone()]));
-        reader.sample_batch(&uv[points], derivatives, out);
+        reader.sample_batch::<AVX2>(&uv[points], derivatives, out);
     }
 }
 
@@ -206,7 +206,9 @@ pub(super) const BATCH: usize = 32;
 pub(super) trait Sample<const C: usize>: Sync {
     /// The filtered values at `uv[i]` with derivatives `(dx[i], dy[i])` (per pixel right and
     /// down; `None`: zero) into `out[i * C..][..C]`, for at most [`BATCH`] samples.
-    fn sample_batch(&self, uv: &[[f32; 2]], derivatives: Option<UvDerivatives>, out: &mut [f32]);
+    /// `AVX2`: called from a build for AVX2 (which the CPU then has), where [`super::quads8`]
+    /// takes the samples it can.
+    fn sample_batch<const AVX2: bool>(&self, uv: &[[f32; 2]], derivatives: Option<UvDerivatives>, out: &mut [f32]);
 }
 
 /// A sampling loop, run by [`with_reader`] with the reader made for the texture and sampler.
@@ -293,8 +295,9 @@ fn by_wrap<const C: usize, F: Setting<Filter>, J: SampleJob>(tex: &Texture, samp
             *view = LevelView::of(level);
         }
         let (last, width, height) = (tex.levels().len() - 1, tex.width(), tex.height());
+        let pow2 = (width.is_power_of_two() && height.is_power_of_two()).then(|| [width.ilog2() as i32, height.ilog2() as i32]);
         let max_anisotropy = sampler.max_anisotropy;
-        job.run(&Reader::<C, F, U, V> { levels, last, width, height, filter, wrap, max_anisotropy, border });
+        job.run(&Reader::<C, F, U, V> { levels, last, width, height, pow2, filter, wrap, max_anisotropy, border });
     }
     match sampler.wrap {
         [Wrap::Repeat, Wrap::Repeat] => go::<C, F, _, _, J>(tex, sampler, filter, (Fixed::<0>, Fixed::<0>), job),
@@ -324,11 +327,11 @@ fn floor_split(x: f64) -> (i64, f64) {
 /// One mip level as the per-sample code reads it: a flat copy of what it needs, so that a read
 /// goes through no `Vec` of levels and no bounds check.
 #[derive(Clone, Copy)]
-struct LevelView<'a> {
+pub(super) struct LevelView<'a> {
     /// `width * height * C` values, row-major.
-    texels: &'a [f32],
-    width: usize,
-    height: usize,
+    pub(super) texels: &'a [f32],
+    pub(super) width: usize,
+    pub(super) height: usize,
     /// `[width, height]` as f64 (converting per sample costs several instructions).
     size: [f64; 2],
 }
@@ -352,6 +355,8 @@ struct Reader<'a, const C: usize, F, U, V> {
     /// Level 0's size.
     width: usize,
     height: usize,
+    /// `[log2 width, log2 height]` of level 0 if both are powers of two (`quads8` reads those).
+    pow2: Option<[i32; 2]>,
     filter: F,
     wrap: (U, V),
     max_anisotropy: u32,
@@ -360,7 +365,7 @@ struct Reader<'a, const C: usize, F, U, V> {
 
 impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Sample<C> for Reader<'_, C, F, U, V> {
     #[inline(always)]
-    fn sample_batch(&self, uv: &[[f32; 2]], derivatives: Option<UvDerivatives>, out: &mut [f32]) {
+    fn sample_batch<const AVX2: bool>(&self, uv: &[[f32; 2]], derivatives: Option<UvDerivatives>, out: &mut [f32]) {
         let (n, w, h) = (uv.len(), self.width, self.height);
         // Plain arrays of small values: a struct per sample here costs store-forwarding stalls.
         let mut lods = [Blend::LEVEL_0; BATCH];
@@ -391,17 +396,43 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Sam
             }
             _ => {}
         }
-        for ((texel, uv), lod) in out.chunks_exact_mut(C).zip(uv).zip(lods) {
-            texel.copy_from_slice(&self.filtered(*uv, lod, (1, [0.0; 2])));
+        let done = if AVX2 { self.quads8(uv, &lods[..n], out) } else { 0 };
+        for ((texel, uv), lod) in out[done * C..].chunks_exact_mut(C).zip(&uv[done..]).zip(&lods[done..n]) {
+            texel.copy_from_slice(&self.filtered(*uv, *lod, (1, [0.0; 2])));
         }
+    }
+}
+
+impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Reader<'_, C, F, U, V> {
+    /// The samples [`super::quads8`] reads (bilinear or trilinear, four channels, repeat wrap,
+    /// sides powers of two), eight at a time from the first; returns how many it read.
+    #[inline(always)]
+    fn quads8(&self, uv: &[[f32; 2]], lods: &[Blend], out: &mut [f32]) -> usize {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use super::quads8::{LANES, read8};
+            let bilinear_reads = matches!(self.filter.get(), Filter::Bilinear | Filter::Trilinear);
+            let repeat = matches!((self.wrap.0.get(), self.wrap.1.get()), (Wrap::Repeat, Wrap::Repeat));
+            let (Some(log2), true, true, 4) = (self.pow2, bilinear_reads, repeat, C) else { return 0 };
+            let whole = uv.len() - uv.len() % LANES;
+            let levels = &self.levels[..=self.last];
+            for ((uv, lods), out) in uv[..whole].chunks_exact(LANES).zip(lods.chunks_exact(LANES)).zip(out.chunks_exact_mut(4 * LANES)) {
+                // SAFETY: the caller runs in an AVX2 build (`sample_batch`'s `AVX2`); these are the
+                // texture's levels, and `lods` were settled for its last level (or are level 0).
+                unsafe { read8(levels, log2, uv, lods, out) };
+            }
+            whole
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        0
     }
 }
 
 /// The levels a trilinear read blends: `level` and, with weight `frac` (0: not read), `level + 1`.
 #[derive(Clone, Copy)]
-struct Blend {
-    level: i32,
-    frac: f32,
+pub(super) struct Blend {
+    pub(super) level: i32,
+    pub(super) frac: f32,
 }
 
 impl Blend {
@@ -514,18 +545,24 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
     /// The levels of `lod` ([`Blend::of`]) read bilinearly and blended.
     #[inline(always)]
     fn trilinear(&self, lod: Blend, u: f64, v: f64) -> [f32; C] {
-        let (f, l) = (lod.frac, lod.level as usize);
-        let t1 = self.bilinear(l, u, v);
-        if f == 0.0 {
-            return t1;
-        }
-        let t2 = self.bilinear(l + 1, u, v);
-        #[cfg(target_arch = "x86_64")]
-        if C == 4 {
-            return blend_sse([t1, t2], [1.0 - f, f]);
-        }
-        std::array::from_fn(|k| (1.0 - f) * t1[k] + f * t2[k])
+        let l = lod.level as usize;
+        mix(lod.frac, self.bilinear(l, u, v), || self.bilinear(l + 1, u, v))
     }
+}
+
+/// Two levels' reads blended, `(1 - f) t1 + f t2` per channel; `t1` alone for `f = 0` (`t2` is
+/// not read then).
+#[inline(always)]
+pub(super) fn mix<const C: usize>(f: f32, t1: [f32; C], t2: impl FnOnce() -> [f32; C]) -> [f32; C] {
+    if f == 0.0 {
+        return t1;
+    }
+    let t2 = t2();
+    #[cfg(target_arch = "x86_64")]
+    if C == 4 {
+        return blend_sse([t1, t2], [1.0 - f, f]);
+    }
+    std::array::from_fn(|k| (1.0 - f) * t1[k] + f * t2[k])
 }
 
 /// `(w0 t0 + w1 t1) + ...` for 4-channel texels, the four channels in one SSE register
@@ -560,7 +597,7 @@ mod tests {
         fn run<const C: usize, R: Sample<C>>(self, reader: &R) {
             let [a, b] = self.out;
             let derivatives = Some((self.dx, self.dy));
-            sample_chunk(reader, self.uv, derivatives, 0, a);
+            sample_chunk::<C, R, false>(reader, self.uv, derivatives, 0, a);
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the caller checked that the CPU has AVX2.
             unsafe {

@@ -29,7 +29,7 @@ pub(super) const LANES: usize = 8;
 /// `out[4 k..4 k + 4]`.
 ///
 /// # Safety
-/// The CPU must have AVX2; `levels` must be that texture's levels (then empty ones), `lods` must
+/// The CPU must have AVX2; `levels` must be exactly that texture's levels, and `lods` must
 /// be settled for its last level.
 #[target_feature(enable = "avx2")]
 pub(super) unsafe fn read8(levels: &[LevelView], log2: [i32; 2], uv: &[[f32; 2]], lods: &[Blend], out: &mut [f32]) {

@@ -542,7 +542,7 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
         std::array::from_fn(|k| weights[0] * t00[k] + weights[1] * t10[k] + weights[2] * t01[k] + weights[3] * t11[k])
     }
 
-    /// The levels of `lod` ([`Blend::of`]) read bilinearly and blended.
+    /// The levels of `lod` ([`Blend::settled`]) read bilinearly and blended.
     #[inline(always)]
     fn trilinear(&self, lod: Blend, u: f64, v: f64) -> [f32; C] {
         let l = lod.level as usize;

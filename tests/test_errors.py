@@ -126,6 +126,22 @@ CASES = [
     Case("out-type", "persp.rasterize(pos, tri, (8, 8), out=np.zeros((8, 8)))", TypeError, (r"\bout\b", "Fragments")),
     Case("out-readonly", "frags.tri_id.flags.writeable = False; persp.rasterize(pos, tri, (8, 8), out=frags)", ValueError,
          (r"\bout\b|tri_id",)),
+    # --- messages that name the culprit (issue 18, item 11) ---
+    Case("level-2**64", "persp.Texture(np.zeros((4, 4), np.float32)).level(2**64)", IndexError, (r"\blevel\b", "out of range")),
+    Case("look_at-eye-string", "persp.Camera.look_at(eye='abc')", TypeError, (r"\beye\b",)),
+    Case("intrinsics-width-negative", "persp.Camera.from_intrinsics(500, 500, 320, 240, width=-640, height=480)", ValueError,
+         (r"\bwidth\b", "-640")),
+    Case("intrinsics-width-2**70", "persp.Camera.from_intrinsics(500, 500, 320, 240, width=2**70, height=480)", ValueError,
+         (r"\bwidth\b",)),
+    Case("intrinsics-width-fractional", "persp.Camera.from_intrinsics(500, 500, 320, 240, width=640.7, height=480)", TypeError,
+         (r"\bwidth\b", "640.7")),
+    Case("intrinsics-height-negative", "persp.Camera.from_intrinsics(500, 500, 320, 240, width=640, height=-1)", ValueError,
+         (r"\bheight\b",)),
+    Case("fit-aspect-zero", "persp.Camera.fit(pos[:, :3], aspect=0)", ValueError, (r"\baspect\b",)),
+    Case("render-size-zero", "persp.render((pos[:, :3], tri), size=(0, 16))", ValueError, (r"\bsize\b", r"\b0\b")),
+    Case("render-size-float", "persp.render((pos[:, :3], tri), size=(16, 1.5))", TypeError, (r"\bsize\b", "width")),
+    Case("load_mesh-nul", "persp.load_mesh('mesh\\0.obj')", ValueError, (r"\bpath\b", "NUL")),
+    Case("save-nul", "persp.save('image\\0.png', np.zeros((2, 2), np.uint8))", ValueError, (r"\bpath\b", "NUL")),
 ]
 
 

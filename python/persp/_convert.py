@@ -11,8 +11,6 @@ from typing import Any
 
 import numpy as np
 
-from ._persp import MAX_THREADS as _MAX_THREADS
-
 
 def _asarray(value: Any, name: str) -> np.ndarray:
     try:
@@ -60,32 +58,49 @@ def index_rows(value: Any, name: str, columns: int) -> np.ndarray:
     return np.ascontiguousarray(arr, dtype=np.int64)
 
 
-def resolution(value: Any) -> tuple[int, int]:
-    """(height, width) as Python ints; the native side checks the limits."""
+def resolution(value: Any, name: str = "resolution") -> tuple[int, int]:
+    """(height, width) as Python ints; the native side checks the limits (those beyond int64,
+    which cannot reach it, are refused here)."""
     try:
         height, width = value
     except (TypeError, ValueError):
-        raise TypeError(f"resolution: expected (height, width), got {value!r}") from None
+        raise TypeError(f"{name}: expected (height, width), got {value!r}") from None
     out = []
     for part, v in (("height", height), ("width", width)):
         if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral):
-            raise TypeError(f"resolution: {part} must be an integer, got {v!r}")
+            raise TypeError(f"{name}: {part} must be an integer, got {v!r}")
         v = int(v)
         if not -(2**62) < v < 2**62:
-            raise ValueError(f"resolution: {part} {v} is out of range")
+            raise ValueError(f"{name}: {part} {v} is out of range")
         out.append(v)
     return out[0], out[1]
 
 
+def unsigned(value: Any, name: str, bits: int = 64) -> int:
+    """A Python int that fits the native side's unsigned integer of ``bits`` bits; the native
+    side checks the range (only what cannot reach it is refused here)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name}: expected an integer, got {value!r}")
+    value = int(value)
+    if not 0 <= value < 2**bits:
+        raise ValueError(f"{name}: expected a non-negative integer below 2**{bits}, got {value}")
+    return value
+
+
+def number(value: Any, name: str) -> float:
+    """A real number as a Python float (the native side checks its range)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name}: expected a number, got {value!r}")
+    return float(value)
+
+
 def threads(value: Any) -> int | None:
+    """A thread count, or None for the default (the native side checks 1..MAX_THREADS)."""
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise TypeError(f"threads: expected a positive integer or None, got {value!r}")
-    if not 1 <= value <= _MAX_THREADS:
-        raise ValueError(f"threads: expected between 1 and {_MAX_THREADS}, got {value}")
-    return int(value)
-
+    return unsigned(value, "threads")
 
 
 def choice(value: Any, name: str, options: tuple[str, ...]) -> str:

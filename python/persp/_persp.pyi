@@ -1,13 +1,41 @@
-"""Type stubs of the native module persp._persp (use the documented wrappers in `persp`)."""
+"""Type stubs of the native module persp._persp (use the documented wrappers in `persp`).
 
-from typing import Any, Optional, Tuple
+Checked against the built module by `python -m mypy.stubtest persp._persp` (scripts/test.sh);
+the arrays arrive already converted by `persp._convert` (dtype, C order).
+"""
+
+from typing import Any, Dict, List, Optional, Tuple, final
 
 import numpy as np
 import numpy.typing as npt
 
-__version__: str
-MAX_THREADS: int
+__all__ = [
+    "__version__",
+    "Camera",
+    "Fragments",
+    "rasterize",
+    "interpolate",
+    "rasterize_lines",
+    "rasterize_points",
+    "draw_wireframe",
+    "mesh_edges",
+    "Texture",
+    "texture",
+    "texture_fragments",
+    "Mesh",
+    "RenderOptions",
+    "load_mesh",
+    "render",
+    "save",
+    "cli_main",
+    "stream_fill",
+]
 
+__version__: str
+
+# --- fragments and the pipeline (wrapped by persp/raster.py) ---
+
+@final
 class Fragments:
     """The per-pixel output of `persp.rasterize`."""
 
@@ -26,7 +54,7 @@ class Fragments:
 
 def rasterize(
     pos: npt.NDArray[np.float32],
-    tri: npt.NDArray[np.integer],
+    tri: npt.NDArray[np.integer[Any]],
     height: int,
     width: int,
     cull: str,
@@ -34,76 +62,24 @@ def rasterize(
     simd: bool,
     out: Optional[Fragments],
 ) -> Fragments: ...
+
+# --- interpolation (wrapped by persp/interpolation.py) ---
+
 def interpolate(
     attr: npt.NDArray[np.float32],
     frags: Fragments,
-    tri: npt.NDArray[np.integer],
+    tri: npt.NDArray[np.integer[Any]],
     mode: str,
     threads: Optional[int],
     out: Optional[npt.NDArray[np.float32]],
-    derivatives: bool = False,
+    derivatives: bool,
 ) -> Any: ...
-def cli_main(argv: list[str]) -> int: ...
-def stream_fill(buf: npt.NDArray[np.uint8], value: int, threads: int) -> None: ...
 
-# --- meshes, cameras, rendering, saving (wrapped by persp/mesh.py) ---
-from typing import Any, Dict, List
-
-class Camera:
-    """World to clip; see `persp.Camera` for the documented wrapper."""
-
-    @staticmethod
-    def look_at(eye: Tuple[float, float, float], target: Tuple[float, float, float], up: Tuple[float, float, float], fov: float, ortho: Optional[float], aspect: Optional[float], near: Optional[float], far: Optional[float]) -> "Camera": ...
-    @staticmethod
-    def from_view(view: List[List[float]], fov: float, ortho: Optional[float], aspect: Optional[float], near: Optional[float], far: Optional[float]) -> "Camera": ...
-    @staticmethod
-    def from_intrinsics(fx: float, fy: float, cx: float, cy: float, width: int, height: int, extrinsics: List[List[float]], near: Optional[float], far: Optional[float]) -> "Camera": ...
-    @staticmethod
-    def fit(points: npt.NDArray[np.float32], direction: Optional[Tuple[float, float, float]], fov: float, ortho: bool, aspect: float) -> "Camera": ...
-    def project(self, points: npt.NDArray[np.float32], height: Optional[int], width: Optional[int]) -> npt.NDArray[np.float32]: ...
-    def clip_from_world(self, height: Optional[int], width: Optional[int], points: Optional[npt.NDArray[np.float32]]) -> npt.NDArray[np.float64]: ...
-    @property
-    def view_matrix(self) -> npt.NDArray[np.float64]: ...
-    @property
-    def eye(self) -> Tuple[float, float, float]: ...
-    @property
-    def forward(self) -> Tuple[float, float, float]: ...
-    @property
-    def near(self) -> Optional[float]: ...
-    @property
-    def far(self) -> Optional[float]: ...
-    @property
-    def kind(self) -> str: ...
-    @property
-    def image_size(self) -> Optional[Tuple[int, int]]: ...
-
-def load_mesh(path: str) -> Dict[str, Any]: ...
-def render(
-    positions: npt.NDArray[np.float32],
-    triangles: npt.NDArray[np.int64],
-    normals: Optional[npt.NDArray[np.float32]],
-    uvs: Optional[npt.NDArray[np.float32]],
-    colors: Optional[npt.NDArray[np.float32]],
-    material_ids: Optional[npt.NDArray[np.int64]],
-    materials: List[Tuple[str, Tuple[float, float, float, float], Optional[npt.NDArray[np.uint8]]]],
-    camera: Camera,
-    height: int,
-    width: int,
-    shade: str,
-    filter: str,
-    colormap: str,
-    legend: bool,
-    cull: str,
-    background: str,
-    threads: Optional[int],
-) -> Tuple[Dict[str, np.ndarray], Optional[Tuple[float, float]]]: ...
-def save(path: str, arrays: Dict[str, np.ndarray], several: bool) -> None: ...
-
-MAX_LINE_SIZE: float
+# --- lines and points (wrapped by persp/lines.py) ---
 
 def rasterize_lines(
     pos: npt.NDArray[np.float32],
-    seg: npt.NDArray[np.integer],
+    seg: npt.NDArray[np.integer[Any]],
     height: int,
     width: int,
     line_width: float,
@@ -124,21 +100,22 @@ def rasterize_points(
 ) -> Fragments: ...
 def draw_wireframe(
     pos: npt.NDArray[np.float32],
-    tri: npt.NDArray[np.integer],
+    tri: npt.NDArray[np.integer[Any]],
     frags: Fragments,
     line_width: float,
     depth_bias: float,
     threads: Optional[int],
     simd: bool,
 ) -> Fragments: ...
-def mesh_edges(tri: npt.NDArray[np.integer]) -> npt.NDArray[np.int64]: ...
+def mesh_edges(tri: npt.NDArray[np.integer[Any]]) -> npt.NDArray[np.int64]: ...
 
 # --- textures (wrapped by persp/texture.py) ---
 
+@final
 class Texture:
     """A texture with its mip chain (`persp.Texture` wraps it)."""
 
-    def __init__(self, image: npt.NDArray[Any], color_space: str) -> None: ...
+    def __new__(cls, image: npt.NDArray[Any], color_space: str) -> "Texture": ...
     @staticmethod
     def from_levels(levels: List[npt.NDArray[np.float32]]) -> "Texture": ...
     @property
@@ -167,7 +144,7 @@ def texture_fragments(
     tex: Texture,
     uv: npt.NDArray[np.float32],
     frags: Fragments,
-    tri: npt.NDArray[np.integer],
+    tri: npt.NDArray[np.integer[Any]],
     filter: str,
     wrap_u: str,
     wrap_v: str,
@@ -176,3 +153,104 @@ def texture_fragments(
     threads: Optional[int],
     out: Optional[npt.NDArray[np.float32]],
 ) -> npt.NDArray[np.float32]: ...
+
+# --- cameras (wrapped by persp/camera.py) ---
+
+@final
+class Camera:
+    """World to clip; see `persp.Camera` for the documented wrapper."""
+
+    @staticmethod
+    def look_at(
+        eye: Tuple[float, float, float],
+        target: Tuple[float, float, float],
+        up: Tuple[float, float, float],
+        fov: float,
+        ortho: Optional[float],
+        aspect: Optional[float],
+        near: Optional[float],
+        far: Optional[float],
+    ) -> "Camera": ...
+    @staticmethod
+    def from_view(
+        view: List[List[float]], fov: float, ortho: Optional[float], aspect: Optional[float], near: Optional[float], far: Optional[float]
+    ) -> "Camera": ...
+    @staticmethod
+    def from_intrinsics(
+        fx: float,
+        fy: float,
+        cx: float,
+        cy: float,
+        width: int,
+        height: int,
+        extrinsics: List[List[float]],
+        near: Optional[float],
+        far: Optional[float],
+    ) -> "Camera": ...
+    @staticmethod
+    def fit(
+        points: npt.NDArray[np.float32], direction: Optional[Tuple[float, float, float]], fov: float, ortho: bool, aspect: float
+    ) -> "Camera": ...
+    def project(self, points: npt.NDArray[np.float32], height: Optional[int], width: Optional[int]) -> npt.NDArray[np.float32]: ...
+    def clip_from_world(
+        self, height: Optional[int], width: Optional[int], points: Optional[npt.NDArray[np.float32]]
+    ) -> npt.NDArray[np.float64]: ...
+    @property
+    def view_matrix(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def eye(self) -> Tuple[float, float, float]: ...
+    @property
+    def forward(self) -> Tuple[float, float, float]: ...
+    @property
+    def near(self) -> Optional[float]: ...
+    @property
+    def far(self) -> Optional[float]: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def image_size(self) -> Optional[Tuple[int, int]]: ...
+
+# --- meshes, rendering, files (wrapped by persp/mesh.py, rendering.py, files.py) ---
+
+@final
+class Mesh:
+    """A checked mesh (`persp.mesh.native` builds it from a `persp.Mesh`)."""
+
+    def __new__(
+        cls,
+        positions: npt.NDArray[np.float32],
+        triangles: npt.NDArray[np.int64],
+        *,
+        normals: Optional[npt.NDArray[np.float32]],
+        uvs: Optional[npt.NDArray[np.float32]],
+        colors: Optional[npt.NDArray[np.float32]],
+        material_ids: Optional[npt.NDArray[np.int64]],
+        materials: List[Tuple[str, Tuple[float, float, float, float], Optional[npt.NDArray[np.uint8]]]],
+    ) -> "Mesh": ...
+
+@final
+class RenderOptions:
+    """The options of `render`, each checked where it is given."""
+
+    def __new__(
+        cls,
+        height: int,
+        width: int,
+        *,
+        shade: str,
+        filter: str,
+        colormap: str,
+        legend: bool,
+        cull: str,
+        background: str,
+        threads: Optional[int],
+    ) -> "RenderOptions": ...
+
+def render(mesh: Mesh, camera: Camera, options: RenderOptions) -> Tuple[Dict[str, npt.NDArray[Any]], Optional[Tuple[float, float]]]: ...
+def load_mesh(path: str) -> Dict[str, Any]: ...
+def save(path: str, arrays: Dict[str, npt.NDArray[Any]], several: bool) -> None: ...
+
+# --- tools ---
+
+def cli_main(argv: List[str]) -> int: ...
+def stream_fill(buf: npt.NDArray[np.uint8], value: int, threads: int) -> None: ...

@@ -3,22 +3,32 @@
 Every covered pixel holds what a triangle pixel holds (``Fragments``): ``tri_id`` is the segment
 (or point) id, ``bary`` the perspective-correct weights of its vertices, ``(1 - t, t, 0)`` for a
 segment (``t`` along it, 0 at ``seg[i, 0]``) and ``(1, 0, 0)`` for a point, ``depth`` NDC z/w and
-``w`` clip-space w. So ``persp.interpolate`` works with the indices padded to three columns::
+``w`` clip-space w. So ``persp.interpolate`` works with the indices padded to three columns:
 
-    frags = persp.rasterize_lines(pos, seg, (H, W))
-    colors = persp.interpolate(attr, frags, np.c_[seg, seg[:, 1]])     # (H, W, C)
-    frags = persp.rasterize_points(pos, (H, W), size=3.0)
-    colors = persp.interpolate(attr, frags, np.repeat(np.arange(len(pos))[:, None], 3, axis=1))
+>>> import numpy as np, persp
+>>> pos = np.array([[-1, -1, 0, 1], [1, 1, 0, 1], [1, -1, 0, 1]], np.float32)
+>>> seg = np.array([[0, 1]])
+>>> attr = np.array([[0.0], [1.0], [0.0]], np.float32)  # 0 at seg's start, 1 at its end
+>>> frags = persp.rasterize_lines(pos, seg, (8, 8))
+>>> t = persp.interpolate(attr, frags, np.c_[seg, seg[:, 1]])[..., 0]
+>>> [round(float(t[r, 7 - r]), 4) for r in (7, 0)]  # along the diagonal: bottom-left, top-right
+[0.0625, 0.9375]
+>>> frags = persp.rasterize_points(pos, (8, 8), size=3.0)
+>>> int((frags.tri_id == 2).sum())  # point 2 at the bottom-right corner: a quarter of 3 x 3 on screen
+4
 
 Triangles and lines in one buffer: rasterize the triangles, then draw the lines ``over`` them with a
 depth bias; segment ``s`` gets id ``T + s`` (``T = frags.triangle_count`` before the call), so
-``frags.tri_id >= T`` marks the line pixels, and interpolation takes both kinds stacked::
+``frags.tri_id >= T`` marks the line pixels, and interpolation takes both kinds stacked:
 
-    frags = persp.rasterize(pos, tri, (H, W))
-    T = frags.triangle_count
-    persp.rasterize_lines(pos, seg, (H, W), over=frags, depth_bias=1e-4)
-    lines = frags.tri_id >= T
-    colors = persp.interpolate(attr, frags, np.r_[tri, np.c_[seg, seg[:, 1]]])
+>>> tri = np.array([[0, 2, 1]])
+>>> frags = persp.rasterize(pos, tri, (8, 8))
+>>> T = frags.triangle_count
+>>> _ = persp.rasterize_lines(pos, seg, (8, 8), over=frags, depth_bias=1e-4)
+>>> lines = frags.tri_id >= T
+>>> int(lines.sum())  # the diagonal
+8
+>>> colors = persp.interpolate(attr, frags, np.r_[tri, np.c_[seg, seg[:, 1]]])
 
 ``draw_wireframe`` draws a mesh's own edges over its rasterization with a bias scaled to each
 triangle's depth slope, so that every edge pixel on the surface shows and edges behind other
@@ -32,7 +42,7 @@ from typing import Any, Optional, Tuple
 import numpy as np
 
 from . import _convert
-from ._persp import MAX_LINE_SIZE, Fragments
+from ._persp import Fragments
 from ._persp import draw_wireframe as _draw_wireframe
 from ._persp import mesh_edges as _mesh_edges
 from ._persp import rasterize_lines as _rasterize_lines
@@ -44,24 +54,6 @@ __all__ = ["rasterize_lines", "rasterize_points", "draw_wireframe", "mesh_edges"
 def _fragments(value: Any, name: str) -> Optional[Fragments]:
     if value is not None and not isinstance(value, Fragments):
         raise TypeError(f"{name}: expected a persp.Fragments, got {type(value).__name__}")
-    return value
-
-
-def _size(value: Any, name: str) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name}: expected a number of pixels, got {value!r}")
-    value = float(value)
-    if not 0.0 < value <= MAX_LINE_SIZE:
-        raise ValueError(f"{name}: expected a size in pixels in (0, {MAX_LINE_SIZE:g}], got {value}")
-    return value
-
-
-def _bias(value: Any) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"depth_bias: expected a number, got {value!r}")
-    value = float(value)
-    if not np.isfinite(value):
-        raise ValueError(f"depth_bias: expected a finite number, got {value}")
     return value
 
 
@@ -109,7 +101,7 @@ def rasterize_lines(
     seg = _convert.index_rows(seg, "seg", 2)
     over = _fragments(over, "over")
     return _rasterize_lines(
-        pos, seg, height, width_px, _size(width, "width"), _bias(depth_bias), _convert.threads(threads), bool(simd), over
+        pos, seg, height, width_px, _convert.number(width, "width"), _convert.number(depth_bias, "depth_bias"), _convert.threads(threads), bool(simd), over
     )
 
 
@@ -134,7 +126,7 @@ def rasterize_points(
     pos = _convert.float_rows(pos, "pos", 4)
     over = _fragments(over, "over")
     return _rasterize_points(
-        pos, height, width, _size(size, "size"), _bias(depth_bias), _convert.threads(threads), bool(simd), over
+        pos, height, width, _convert.number(size, "size"), _convert.number(depth_bias, "depth_bias"), _convert.threads(threads), bool(simd), over
     )
 
 
@@ -160,7 +152,7 @@ def draw_wireframe(
     tri = _convert.index_rows(tri, "tri", 3)
     if not isinstance(frags, Fragments):
         raise TypeError(f"frags: expected a persp.Fragments, got {type(frags).__name__}")
-    return _draw_wireframe(pos, tri, frags, _size(width, "width"), _bias(depth_bias), _convert.threads(threads), bool(simd))
+    return _draw_wireframe(pos, tri, frags, _convert.number(width, "width"), _convert.number(depth_bias, "depth_bias"), _convert.threads(threads), bool(simd))
 
 
 def mesh_edges(tri: Any) -> np.ndarray:

@@ -11,13 +11,23 @@ Conventions (docs/textures.md):
 - Derivatives are ``uv`` change per pixel, as ``persp.interpolate(..., derivatives=True)``
   returns them.
 
-Example::
+Example, a 4 x 4 image over a 4 x 4 view, one texel per pixel:
 
-    uv, uv_dx, uv_dy = persp.interpolate(uv_per_vertex, frags, tri, derivatives=True)
-    tex = persp.Texture(image_uint8)                       # sRGB, mip chain built once
-    rgb = persp.texture(tex, uv, uv_dx, uv_dy, filter="anisotropic")
-    # The same in one pass over the G-buffer (no uv/derivative arrays; empty pixels are 0):
-    rgb = persp.texture_fragments(tex, uv_per_vertex, frags, tri, filter="anisotropic")
+>>> import numpy as np, persp
+>>> pos = np.array([[-1, -1, 0, 1], [3, -1, 0, 1], [-1, 3, 0, 1]], np.float32)
+>>> tri = np.array([[0, 1, 2]])
+>>> frags = persp.rasterize(pos, tri, (4, 4))  # one triangle over the whole view
+>>> uv_per_vertex = np.array([[0, 1], [2, 1], [0, -1]], np.float32)  # u = (x + 1) / 2, v = (1 - y) / 2
+>>> image_uint8 = (np.arange(16, dtype=np.uint8) * 16).reshape(4, 4)
+>>> uv, uv_dx, uv_dy = persp.interpolate(uv_per_vertex, frags, tri, derivatives=True)
+>>> tex = persp.Texture(image_uint8, color_space="linear")  # the default for uint8 is "srgb"
+>>> rgb = persp.texture(tex, uv, uv_dx, uv_dy, filter="anisotropic")
+>>> bool(np.allclose(rgb[..., 0] * 255, image_uint8, atol=1e-3))  # each pixel reads its texel
+True
+>>> # The same in one pass over the G-buffer (no uv/derivative arrays; empty pixels are 0):
+>>> fused = persp.texture_fragments(tex, uv_per_vertex, frags, tri, filter="anisotropic")
+>>> bool(np.array_equal(fused, rgb))
+True
 """
 
 from __future__ import annotations
@@ -124,7 +134,7 @@ class Texture:
         """A copy of mip level ``i`` (0 is the full image) as an (H, W, C) float32 array."""
         if isinstance(i, bool) or not isinstance(i, numbers.Integral):
             raise TypeError(f"level: expected an integer, got {i!r}")
-        if i < 0:
+        if not 0 <= i < 2**64:  # out of any texture's range, and of the native index type's
             raise IndexError(f"level: {i} is out of range, the texture has {self.level_count} levels")
         return self._native.level(int(i))
 
@@ -229,11 +239,7 @@ def _sampler(filter: str, wrap: Any, border: Any, max_anisotropy: Any) -> tuple:
     """The checked sampler arguments of the native calls: filter, wrap_u, wrap_v, border, N."""
     filter = _convert.choice(filter, "filter", _FILTERS)
     wrap_u, wrap_v = _wrap(wrap)
-    if isinstance(max_anisotropy, bool) or not isinstance(max_anisotropy, numbers.Integral):
-        raise TypeError(f"max_anisotropy: expected an integer from 1 to 16, got {max_anisotropy!r}")
-    if not 1 <= max_anisotropy <= 16:
-        raise ValueError(f"max_anisotropy: must be between 1 and 16, got {max_anisotropy}")
-    return filter, wrap_u, wrap_v, _border(border), int(max_anisotropy)
+    return filter, wrap_u, wrap_v, _border(border), _convert.unsigned(max_anisotropy, "max_anisotropy", 32)
 
 
 def texture_fragments(

@@ -1,11 +1,28 @@
 //! Python bindings of persp, built by maturin as `persp._persp`. The typed, documented API is the
-//! `persp` package in `python/persp`; this module mirrors the core crate module by module.
+//! `persp` package in `python/persp`; this module mirrors the core crate area by area:
+//!
+//! | file | wraps |
+//! |------|-------|
+//! | [`fragments`] | `persp_core::fragments`: the `Fragments` G-buffer every drawing call returns or draws over |
+//! | [`pipeline`] | `persp_core::pipeline`: `rasterize` |
+//! | [`interpolate`] | `persp_core::interpolate` and `derivatives` |
+//! | [`texture`] | `persp_core::texture` |
+//! | [`lines`] | `persp_core::lines` |
+//! | [`camera`] | the camera model |
+//! | [`io`] | `persp_io`: loading, meshes, rendering, saving |
+//! | [`tools`] | the command line and the benchmark's write floor |
+//!
+//! Shared by them: [`convert`] (numpy arrays in and out, the index-dtype dispatch) and [`errors`]
+//! (every Python exception).
 
+mod camera;
 mod convert;
 mod errors;
+mod fragments;
+mod interpolate;
+mod io;
 mod lines;
-mod mesh;
-mod raster;
+mod pipeline;
 mod texture;
 mod tools;
 
@@ -14,13 +31,12 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    m.add("MAX_THREADS", persp_core::threads::MAX_THREADS)?;
-    m.add_class::<raster::Fragments>()?;
-    m.add_function(wrap_pyfunction!(raster::rasterize, m)?)?;
-    m.add_function(wrap_pyfunction!(raster::interpolate, m)?)?;
-    tools::register(m)?;
-    mesh::register(m)?;
+    m.add_class::<camera::Camera>()?;
+    pipeline::register(m)?;
+    interpolate::register(m)?;
     lines::register(m)?;
     texture::register(m)?;
+    io::register(m)?;
+    tools::register(m)?;
     Ok(())
 }

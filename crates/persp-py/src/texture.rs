@@ -1,18 +1,13 @@
-//! `Texture`, `texture` and `texture_fragments`, mirroring `persp_core::texture`, and the derivatives of
-//! `interpolate(..., derivatives=True)` that texturing needs (`persp_core::derivatives`). Array
-//! dtypes and shapes are coerced in `python/persp/texture.py`; here they are checked again for
-//! size, naming the argument.
+//! `Texture`, `texture` and `texture_fragments`, mirroring `persp_core::texture`. Array dtypes and
+//! shapes are coerced in `python/persp/texture.py`; sizes and values are the core's to check.
 
-use numpy::ndarray::Array3;
-use numpy::{IntoPyArray, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
+use numpy::{PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
 use persp_core::texture::{ColorSpace, Filter, Level, Sampler, Wrap, sample, texture_fragments as fused, texture_fragments_into};
-use persp_core::{Attributes, FragmentsRef, InterpMode};
-use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 
-use crate::convert::rows;
-use crate::errors::to_py;
-use crate::raster::{Fragments, Indices};
+use crate::convert::{Indices, rows, to_numpy, with_index_rows};
+use crate::errors::{self, to_py};
+use crate::fragments::Fragments;
 
 /// A texture with its mip chain (linear f32 texels), built once and sampled many times.
 #[pyclass(frozen, name = "Texture", module = "persp._persp")]
@@ -28,7 +23,7 @@ pub enum Image<'py> {
 }
 
 fn contiguous<'a, T: numpy::Element>(arr: &'a PyReadonlyArray3<'_, T>, arg: &str) -> PyResult<&'a [T]> {
-    arr.as_slice().map_err(|_| PyValueError::new_err(format!("{arg}: expected a C-contiguous array")))
+    arr.as_slice().map_err(|_| errors::not_contiguous(arg))
 }
 
 #[pymethods]
@@ -43,9 +38,7 @@ impl Texture {
             }
             Image::F32(a) => {
                 if space == ColorSpace::Srgb {
-                    return Err(PyValueError::new_err(
-                        "color_space: float images are linear; \"srgb\" applies to uint8 images only",
-                    ));
+                    return Err(errors::value("color_space", "float images are linear; \"srgb\" applies to uint8 images only"));
                 }
                 let (s, data) = (a.shape(), contiguous(a, "image")?);
                 py.detach(|| persp_core::Texture::from_f32(data, s[1], s[0], s[2]))
@@ -91,13 +84,12 @@ impl Texture {
 
     /// A copy of mip level `i` as an `(H, W, C)` float32 array.
     fn level<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray3<f32>>> {
-        let level = self.inner.levels().get(i).ok_or_else(|| {
-            PyIndexError::new_err(format!("level: {i} is out of range, the texture has {} levels", self.inner.levels().len()))
-        })?;
-        let shape = (level.height, level.width, self.inner.channels());
-        Ok(Array3::from_shape_vec(shape, level.data.clone())
-            .map_err(|e| PyValueError::new_err(e.to_string()))?
-            .into_pyarray(py))
+        let level = self
+            .inner
+            .levels()
+            .get(i)
+            .ok_or_else(|| errors::index("level", format!("{i} is out of range, the texture has {} levels", self.inner.levels().len())))?;
+        to_numpy(py, (level.height, level.width, self.inner.channels()), level.data.clone())
     }
 }
 
@@ -132,14 +124,11 @@ fn texture<'py>(
     let derivatives = match (&uv_dx, &uv_dy) {
         (Some(dx), Some(dy)) => Some((rows::<f32, 2>(dx, "uv_dx")?, rows::<f32, 2>(dy, "uv_dy")?)),
         (None, None) => None,
-        _ => return Err(PyValueError::new_err("uv_dx, uv_dy: give both derivatives or neither")),
+        _ => return Err(errors::value("uv_dx, uv_dy", "give both derivatives or neither")),
     };
     let tex = &tex.get().inner;
     let values = py.detach(|| sample(tex, coords, derivatives, &sampler, threads)).map_err(to_py)?;
-    let c = tex.channels();
-    Ok(numpy::ndarray::Array2::from_shape_vec((coords.len(), c), values)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?
-        .into_pyarray(py))
+    to_numpy(py, (coords.len(), tex.channels()), values)
 }
 
 /// `persp_core::texture::texture_fragments`: `(H, W, C)`, fresh or into `out`.
@@ -150,7 +139,7 @@ fn texture_fragments<'py>(
     py: Python<'py>,
     tex: &Bound<'py, Texture>,
     uv: PyReadonlyArray2<'py, f32>,
-    frags: PyRef<'py, Fragments>,
+    frags: Bound<'py, Fragments>,
     tri: Indices<'py>,
     filter: &str,
     wrap_u: &str,
@@ -163,72 +152,23 @@ fn texture_fragments<'py>(
     let sampler = sampler(filter, wrap_u, wrap_v, border, max_anisotropy)?;
     let uv = rows::<f32, 2>(&uv, "uv")?;
     let tex = &tex.get().inner;
-    frags.with_view(py, |view| {
+    Fragments::with_view(&frags, "frags", |view| {
         let shape = (view.res.height(), view.res.width(), tex.channels());
         let Some(out) = out else {
             // A fresh output, calloc'd by the core and moved into numpy without a copy.
-            let values = match &tri {
-                Indices::I32(t) => {
-                    let t = rows::<i32, 3>(t, "tri")?;
-                    py.detach(|| fused(tex, view, t, uv, &sampler, threads))
-                }
-                Indices::I64(t) => {
-                    let t = rows::<i64, 3>(t, "tri")?;
-                    py.detach(|| fused(tex, view, t, uv, &sampler, threads))
-                }
-            }
-            .map_err(to_py)?;
-            return Ok(Array3::from_shape_vec(shape, values).map_err(|e| PyValueError::new_err(e.to_string()))?.into_pyarray(py));
+            let values = with_index_rows!(&tri, "tri", 3, |t| py.detach(|| fused(tex, view, t, uv, &sampler, threads))).map_err(to_py)?;
+            return to_numpy(py, shape, values);
         };
         if out.shape() != [shape.0, shape.1, shape.2] {
-            return Err(PyValueError::new_err(format!("out: expected a float32 array of shape {shape:?}, got {:?}", out.shape())));
+            return Err(errors::value("out", format!("expected a float32 array of shape {shape:?}, got {:?}", out.shape())));
         }
         {
-            let writable = |e: numpy::BorrowError| PyValueError::new_err(format!("out: must be a writable array ({e})"));
-            let mut target = out.try_readwrite().map_err(writable)?;
-            let target = target.as_slice_mut().map_err(|_| PyValueError::new_err("out: expected a C-contiguous array"))?;
-            match &tri {
-                Indices::I32(t) => {
-                    let t = rows::<i32, 3>(t, "tri")?;
-                    py.detach(|| texture_fragments_into(tex, view, t, uv, &sampler, threads, target))
-                }
-                Indices::I64(t) => {
-                    let t = rows::<i64, 3>(t, "tri")?;
-                    py.detach(|| texture_fragments_into(tex, view, t, uv, &sampler, threads, target))
-                }
-            }
-            .map_err(to_py)?;
+            let mut target = out.try_readwrite().map_err(|e| errors::array_borrow("out", "must be a writable array", e))?;
+            let target = target.as_slice_mut().map_err(|_| errors::not_contiguous("out"))?;
+            with_index_rows!(&tri, "tri", 3, |t| py.detach(|| texture_fragments_into(tex, view, t, uv, &sampler, threads, target))).map_err(to_py)?;
         }
         Ok(out)
     })
-}
-
-/// `persp.interpolate(..., derivatives=True)`: `(values, d_dx, d_dy)`, each `(H, W, C)` (the
-/// derivatives texturing needs; the argument checks are `persp_core::interpolate`'s).
-pub fn interpolate_with_derivatives<'py>(
-    py: Python<'py>,
-    view: FragmentsRef,
-    tri: &Indices<'py>,
-    attr: Attributes,
-    mode: InterpMode,
-    threads: Option<usize>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let out = match tri {
-        Indices::I32(t) => {
-            let t = rows::<i32, 3>(t, "tri")?;
-            py.detach(|| persp_core::interpolate_with_derivatives(view, t, attr, mode, threads))
-        }
-        Indices::I64(t) => {
-            let t = rows::<i64, 3>(t, "tri")?;
-            py.detach(|| persp_core::interpolate_with_derivatives(view, t, attr, mode, threads))
-        }
-    }
-    .map_err(to_py)?;
-    let shape = (view.res.height(), view.res.width(), attr.channels);
-    let array = |v: Vec<f32>| -> PyResult<Bound<'py, PyArray3<f32>>> {
-        Ok(Array3::from_shape_vec(shape, v).map_err(|e| PyValueError::new_err(e.to_string()))?.into_pyarray(py))
-    };
-    Ok((array(out.values)?, array(out.d_dx)?, array(out.d_dy)?).into_pyobject(py)?.into_any())
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

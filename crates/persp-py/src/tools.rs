@@ -1,7 +1,6 @@
 //! The command line (`persp` console script) and the benchmark's memory-write floor.
 
 use numpy::{PyArray1, PyArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 /// Runs the `persp` command line with `argv` (program name first); returns the exit code.
@@ -15,7 +14,7 @@ fn cli_main(py: Python<'_>, argv: Vec<String>) -> i32 {
 #[pyfunction]
 fn stream_fill(py: Python<'_>, buf: Bound<'_, PyArray1<u8>>, value: u8, threads: usize) -> PyResult<()> {
     let mut buf = buf.readwrite();
-    let bytes = buf.as_slice_mut().map_err(|_| PyValueError::new_err("buf: expected a C-contiguous array"))?;
+    let bytes = buf.as_slice_mut().map_err(|_| crate::errors::not_contiguous("buf"))?;
     py.detach(|| persp_core::threads::parallel_fill(bytes, value, threads)).map_err(crate::errors::to_py)
 }
 

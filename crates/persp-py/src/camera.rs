@@ -111,8 +111,10 @@ impl Camera {
     #[pyo3(signature = (points, direction, fov, ortho, aspect))]
     fn fit(points: PyReadonlyArray2<'_, f32>, direction: Option<[f64; 3]>, fov: f64, ortho: bool, aspect: f64) -> PyResult<Camera> {
         let pts: &[[f32; 3]] = rows(&points, "points")?;
-        let mesh = persp_io::Mesh::new(persp_io::MeshData { positions: pts.to_vec(), ..Default::default() }).map_err(super::io_to_py)?;
-        let cam = views::framed(&mesh, direction.map(Into::into), ortho, fov, aspect).map_err(super::io_to_py)?;
+        // The lens's aspect check first: framing with a bad aspect would blame the eye it makes.
+        Projection::perspective(45.0, 0.1, 1.0).and_then(|p| p.with_aspect(aspect)).map_err(to_py)?;
+        let mesh = persp_io::Mesh::new(persp_io::MeshData { positions: pts.to_vec(), ..Default::default() }).map_err(crate::errors::io_to_py)?;
+        let cam = views::framed(&mesh, direction.map(Into::into), ortho, fov, aspect).map_err(crate::errors::io_to_py)?;
         let lens = match cam.projection {
             Projection::Orthographic { height, aspect, .. } => Lens::Orthographic { height, aspect },
             _ => Lens::Perspective { fov, aspect: None },

@@ -1,0 +1,97 @@
+//! `interpolate`, with or without the analytic screen-space derivatives, mirroring
+//! `persp_core::interpolate` and `persp_core::derivatives`.
+
+use numpy::{PyArray3, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use persp_core::{Attributes, FragmentsRef, InterpMode};
+use pyo3::prelude::*;
+
+use crate::convert::{Indices, to_numpy, with_index_rows};
+use crate::errors::{self, to_py};
+use crate::fragments::Fragments;
+
+/// `(H, W, C)` values, into `out` when given; with `derivatives`, the tuple
+/// `(values, d_dx, d_dy)` (never into `out`: `python/persp/interpolation.py` copies).
+#[pyfunction]
+#[pyo3(signature = (attr, frags, tri, mode, threads, out, derivatives))]
+#[allow(clippy::too_many_arguments)]
+pub fn interpolate<'py>(
+    py: Python<'py>,
+    attr: PyReadonlyArray2<'py, f32>,
+    frags: Bound<'py, Fragments>,
+    tri: Indices<'py>,
+    mode: &str,
+    threads: Option<usize>,
+    out: Option<Bound<'py, PyArray3<f32>>>,
+    derivatives: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let mode = mode.parse::<InterpMode>().map_err(to_py)?;
+    let channels = attr.shape()[1];
+    let values = attr.as_slice().map_err(|_| errors::not_contiguous("attr"))?;
+    let attr = Attributes::new(values, channels).map_err(to_py)?;
+    Fragments::with_view(&frags, "frags", |view| {
+        if derivatives {
+            return with_derivatives(py, view, &tri, attr, mode, threads);
+        }
+        match out {
+            None => fresh(py, view, &tri, attr, mode, threads),
+            Some(out) => into(py, view, &tri, attr, mode, threads, out),
+        }
+    })
+}
+
+/// A fresh output: calloc'd by the core (ordinary stores suit fresh pages), moved into numpy
+/// without a copy; an impossible size is a `MemoryError`, not an abort.
+fn fresh<'py>(
+    py: Python<'py>,
+    view: FragmentsRef,
+    tri: &Indices<'py>,
+    attr: Attributes,
+    mode: InterpMode,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let values = with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))).map_err(to_py)?;
+    Ok(to_numpy(py, (view.res.height(), view.res.width(), attr.channels), values)?.into_any())
+}
+
+/// Every value of `out` written, with the streaming stores a reused buffer suits.
+fn into<'py>(
+    py: Python<'py>,
+    view: FragmentsRef,
+    tri: &Indices<'py>,
+    attr: Attributes,
+    mode: InterpMode,
+    threads: Option<usize>,
+    out: Bound<'py, PyArray3<f32>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (h, w) = (view.res.height(), view.res.width());
+    if out.shape() != [h, w, attr.channels] {
+        return Err(errors::value("out", format!("expected a float32 array of shape ({h}, {w}, {}), got {:?}", attr.channels, out.shape())));
+    }
+    {
+        let mut target = out.try_readwrite().map_err(|e| errors::array_borrow("out", "must be a writable array", e))?;
+        let target = target.as_slice_mut().map_err(|_| errors::not_contiguous("out"))?;
+        with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_into(view, t, attr, mode, threads, target))).map_err(to_py)?;
+    }
+    Ok(out.into_any())
+}
+
+/// `(values, d_dx, d_dy)`, each `(H, W, C)`: the derivatives texturing needs (the argument
+/// checks are `persp_core::interpolate`'s).
+fn with_derivatives<'py>(
+    py: Python<'py>,
+    view: FragmentsRef,
+    tri: &Indices<'py>,
+    attr: Attributes,
+    mode: InterpMode,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let out = with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_with_derivatives(view, t, attr, mode, threads))).map_err(to_py)?;
+    let shape = (view.res.height(), view.res.width(), attr.channels);
+    let array = |v: Vec<f32>| to_numpy(py, shape, v);
+    Ok((array(out.values)?, array(out.d_dx)?, array(out.d_dy)?).into_pyobject(py)?.into_any())
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(interpolate, m)?)?;
+    Ok(())
+}

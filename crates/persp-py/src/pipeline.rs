@@ -1,0 +1,43 @@
+//! `rasterize`, mirroring `persp_core::pipeline`: clip-space triangles into a new `Fragments` or
+//! into `out=`.
+
+use numpy::PyReadonlyArray2;
+use persp_core::{ClipMesh, CullMode, RasterOptions};
+use pyo3::prelude::*;
+
+use crate::convert::{Indices, rows, with_index_rows};
+use crate::errors::to_py;
+use crate::fragments::{Fragments, new_or_over, resolution};
+
+#[pyfunction]
+#[pyo3(signature = (pos, tri, height, width, cull, threads, simd, out))]
+#[allow(clippy::too_many_arguments)]
+pub fn rasterize<'py>(
+    py: Python<'py>,
+    pos: PyReadonlyArray2<'py, f32>,
+    tri: Indices<'py>,
+    height: i64,
+    width: i64,
+    cull: &str,
+    threads: Option<usize>,
+    simd: bool,
+    out: Option<Bound<'py, Fragments>>,
+) -> PyResult<Py<Fragments>> {
+    let res = resolution(height, width)?;
+    let opts = RasterOptions { cull: cull.parse::<CullMode>().map_err(to_py)?, threads, simd };
+    let pos = rows::<f32, 4>(&pos, "pos")?;
+    let mesh = with_index_rows!(&tri, "tri", 3, |t| ClipMesh::new(pos, t)).map_err(to_py)?;
+    new_or_over(
+        py,
+        res,
+        out.map(|o| ("out", o)),
+        || persp_core::rasterize(&mesh, res, &opts),
+        |gbuf, triangles| persp_core::rasterize_into(&mesh, res, &opts, gbuf, triangles),
+    )
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Fragments>()?;
+    m.add_function(wrap_pyfunction!(rasterize, m)?)?;
+    Ok(())
+}

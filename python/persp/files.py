@@ -1,0 +1,82 @@
+"""Mesh and image files: ``load_mesh`` (OBJ+MTL, PLY, glTF/GLB, STL) and ``save`` (PNG, EXR,
+NPY, NPZ).
+
+>>> import os, tempfile, numpy as np, persp
+>>> folder = tempfile.mkdtemp()
+>>> path = os.path.join(folder, "square.obj")
+>>> with open(path, "w") as f:
+...     _ = f.write("v 0 0 0\\nv 1 0 0\\nv 1 1 0\\nv 0 1 0\\nf 1 2 3 4\\n")
+>>> mesh = persp.load_mesh(path)   # the quad split into two triangles
+>>> mesh.positions.shape, mesh.triangles.shape
+((4, 3), (2, 3))
+>>> persp.save(os.path.join(folder, "gray.png"), np.full((2, 3), 0.5, np.float32))
+>>> sorted(os.listdir(folder))
+['gray.png', 'square.obj']
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Any, Dict, Union
+
+import numpy as np
+
+from . import _persp
+from .mesh import Material, Mesh
+
+__all__ = ["PerspWarning", "load_mesh", "save"]
+
+
+class PerspWarning(UserWarning):
+    """Something in a file persp could read around (a missing texture, a skipped primitive)."""
+
+
+def load_mesh(path: Union[str, Path]) -> Mesh:
+    """Load an OBJ (+MTL), PLY (ASCII or binary), glTF 2.0 (.gltf/.glb) or STL file.
+
+    OBJ's separate position/normal/uv indices are unified into one vertex stream and polygons
+    triangulated; glTF nodes' transforms are applied; STL vertices with identical coordinates
+    are merged. Missing textures or material files give a ``PerspWarning`` and the material's
+    diffuse color.
+
+    Raises:
+        FileNotFoundError / OSError: the file cannot be read.
+        ValueError: the file is malformed (the message names the line or byte offset), uses an
+            unsupported feature, or claims more data than it holds.
+    """
+    d = _persp.load_mesh(str(path))
+    for w in d["warnings"]:
+        warnings.warn(w, PerspWarning, stacklevel=2)
+    mats = [Material(tuple(m["diffuse"]), m["texture"], m["name"], m["texture_path"]) for m in d["materials"]]
+    return Mesh(d["positions"], d["triangles"], d["normals"], d["uvs"], d["colors"], d["material_ids"], mats)
+
+
+def save(path: Union[str, Path], data: Union[np.ndarray, Dict[str, Any]]) -> None:
+    """Save an array, or a dict of arrays, by extension.
+
+    - ``.png``: uint8 -> 8-bit, uint16 -> 16-bit; float in 0..1: (H, W) or (H, W, 2) -> 16-bit
+      (depth), (H, W, 3|4) -> 8-bit RGB/RGBA. bool arrays are saved as 0/255 uint8.
+    - ``.exr``: float channels (Y, Y A, R G B or R G B A for one array; ``name``/``name.X``...
+      for a dict; all arrays the same height and width).
+    - ``.npy``: the array; ``.npz``: a dict (or one array, as "arr_0").
+
+    The file is written to a temporary name and renamed, so a failed save leaves nothing behind.
+    """
+    several = isinstance(data, dict)
+    items = data.items() if several else [("arr_0" if str(path).lower().endswith(".npz") else "image", data)]
+    arrays = {}
+    for name, value in items:
+        arr = np.asarray(value)
+        if arr.dtype == np.bool_:
+            arr = arr.astype(np.uint8) * (255 if str(path).lower().endswith(".png") else 1)
+        elif arr.dtype.kind == "f":
+            arr = arr.astype(np.float32)
+        elif arr.dtype.kind in "iu" and arr.dtype not in (np.uint8, np.uint16, np.int32):
+            if arr.size and (arr.min() < np.iinfo(np.int32).min or arr.max() > np.iinfo(np.int32).max):
+                raise ValueError(f"{name}: integer values out of int32 range")
+            arr = arr.astype(np.int32)
+        elif arr.dtype.kind not in "iu":
+            raise TypeError(f"{name}: expected a numeric array, got dtype {arr.dtype}")
+        arrays[str(name)] = np.ascontiguousarray(arr)
+    _persp.save(str(path), arrays, several)

@@ -1,0 +1,98 @@
+"""Per-vertex attributes over a G-buffer: ``interpolate``, with or without the analytic
+screen-space derivatives (``Interpolated``)."""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple, Optional, Union
+
+import numpy as np
+
+from . import _convert
+from ._persp import Fragments
+from ._persp import interpolate as _interpolate
+
+__all__ = ["Interpolated", "interpolate"]
+
+_MODES = ("perspective", "affine", "flat")
+
+
+class Interpolated(NamedTuple):
+    """What ``interpolate(..., derivatives=True)`` returns: the values and their derivatives per
+    pixel, each of the values' shape. A tuple, so ``values, d_dx, d_dy = ...`` works."""
+
+    values: np.ndarray
+    """The interpolated attribute, as ``interpolate`` returns it without derivatives."""
+    d_dx: np.ndarray
+    """Its change per pixel to the right."""
+    d_dy: np.ndarray
+    """Its change per pixel *down* (one image row; GLSL's ``dFdy`` is ``-d_dy``)."""
+
+
+def interpolate(
+    attr: Any,
+    frags: Fragments,
+    tri: Any,
+    mode: str = "perspective",
+    *,
+    threads: Optional[int] = None,
+    out: Optional[np.ndarray] = None,
+    derivatives: bool = False,
+) -> Union[np.ndarray, Interpolated]:
+    """Interpolate per-vertex attributes over a G-buffer.
+
+    Args:
+        attr: (N, C) per-vertex attributes (or (N,) for one channel).
+        frags: the result of ``rasterize``.
+        tri: the (M, 3) triangles given to ``rasterize``.
+        mode: "perspective" (default, correct in 3D), "affine" (linear in screen space, OpenGL
+            ``noperspective``; on near-clipped triangles linear over each clipped piece, as
+            OpenGL does) or "flat" (the value at each triangle's first vertex).
+        threads: as in ``rasterize``.
+        out: a float32 C-contiguous array of the result's shape to write into (every value is
+            written), so that repeated frames reuse memory; it is returned (as ``values`` with
+            ``derivatives``).
+        derivatives: also return the analytic screen-space derivatives: an :class:`Interpolated`
+            ``(values, d_dx, d_dy)``, each of the same shape; ``d_dx`` per pixel to the right,
+            ``d_dy`` per pixel *down* (one image row; GLSL's ``dFdy`` is ``-d_dy``). Zero for
+            "flat" and empty pixels.
+
+    Returns:
+        (H, W, C) float32 (or (H, W) for a 1-D ``attr``); 0 where no triangle covers the pixel.
+
+    >>> import numpy as np, persp
+    >>> pos = np.array([[-1, -1, 0, 1], [3, -1, 0, 1], [-1, 3, 0, 1]], np.float32)
+    >>> tri = [[0, 1, 2]]
+    >>> frags = persp.rasterize(pos, tri, (2, 4))  # one triangle over the whole image
+    >>> x = persp.interpolate([-1.0, 3.0, -1.0], frags, tri)  # NDC x at each pixel center
+    >>> x.tolist()
+    [[-0.75, -0.25, 0.25, 0.75], [-0.75, -0.25, 0.25, 0.75]]
+    >>> x, dx, dy = persp.interpolate([-1.0, 3.0, -1.0], frags, tri, derivatives=True)
+    >>> float(dx[0, 0]), float(dy[0, 0])  # 2 / width per column, nothing per row
+    (0.5, 0.0)
+    """
+    if not isinstance(frags, Fragments):
+        raise TypeError(f"frags: expected a persp.Fragments, got {type(frags).__name__}")
+    one_channel = np.ndim(attr) == 1
+    attr = _convert.float_rows(attr, "attr", None)
+    tri = _convert.index_rows(tri, "tri", 3)
+    mode = _convert.choice(mode, "mode", _MODES)
+    target = None
+    if out is not None:
+        if not isinstance(out, np.ndarray) or out.dtype != np.float32:
+            raise TypeError(f"out: expected a float32 numpy array, got {type(out).__name__}")
+        target = out[..., None] if one_channel and out.ndim == 2 else out
+        if target.ndim != 3:
+            raise ValueError(f"out: expected an (H, W, C) array, got shape {out.shape}")
+    threads = _convert.threads(threads)
+    if derivatives:
+        values, d_dx, d_dy = _interpolate(attr, frags, tri, mode, threads, None, True)
+        if target is not None:
+            if target.shape != values.shape:
+                raise ValueError(f"out: expected a float32 array of shape {values.shape}, got {out.shape}")
+            target[...] = values
+        squeeze = (lambda v: v[..., 0]) if one_channel else (lambda v: v)
+        return Interpolated(squeeze(values) if out is None else out, squeeze(d_dx), squeeze(d_dy))
+    values = _interpolate(attr, frags, tri, mode, threads, target, False)
+    if out is not None:
+        return out
+    return values[..., 0] if one_channel else values

@@ -1,0 +1,74 @@
+"""Triangles into a G-buffer: ``rasterize``, returning (or drawing into) a ``Fragments``.
+
+Conventions (docs/conventions.md): OpenGL clip space (visible where -w <= x, y, z <= w), pixel
+(row r, column c) centered at NDC x = 2(c + 0.5)/W - 1, y = 1 - 2(r + 0.5)/H (row 0 on top),
+front faces counter-clockwise in NDC, the top-left fill rule, depth ties to the lower index.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional, Tuple
+
+from . import _convert
+from ._persp import Fragments
+from ._persp import rasterize as _rasterize
+
+__all__ = ["Fragments", "rasterize"]
+
+_CULL = ("none", "back", "front")
+
+
+def rasterize(
+    pos: Any,
+    tri: Any,
+    resolution: Tuple[int, int],
+    cull: str = "none",
+    *,
+    threads: Optional[int] = None,
+    out: Optional[Fragments] = None,
+    simd: bool = True,
+) -> Fragments:
+    """Rasterize clip-space triangles into a G-buffer.
+
+    Args:
+        pos: (N, 4) clip-space vertex positions (x, y, z, w), anything convertible to float32.
+        tri: (M, 3) vertex indices, int32 or int64 (integral floats are accepted too).
+        resolution: (height, width) in pixels, each 1..16384, at most 2**26 pixels in all.
+        cull: "none", "back" or "front"; front faces are counter-clockwise in NDC.
+        threads: worker threads; default: the PERSP_NUM_THREADS environment variable, else all
+            cores. The output is the same bytes for every count.
+        out: a Fragments of the same resolution to render into (reuses its memory).
+        simd: use the AVX2 build of the hot loops where the CPU has it (identical bytes).
+
+    Returns:
+        Fragments with ``tri_id`` (H, W) int32 (-1 where empty), ``bary`` (H, W, 3) float32
+        (perspective-correct weights of ``tri[tri_id]``'s vertices, 0 where empty), ``depth``
+        (H, W) float32 NDC z/w and ``w`` (H, W) float32 clip-space w (+inf where empty).
+
+    Raises:
+        ValueError: a non-finite vertex, a bad shape or resolution, an unknown cull mode.
+        IndexError: a triangle refers to a vertex that does not exist.
+        TypeError: complex, string or fractional inputs.
+
+    The GIL is released while rendering. A Fragments that another thread is drawing into (as
+    ``out=``, ``over=`` or ``draw_wireframe``'s target) is refused with a ValueError naming the
+    argument, as is reading one (``interpolate``) while it is drawn into.
+
+    >>> import numpy as np, persp
+    >>> pos = np.array([[-1, -1, 0, 1], [1.2, -1, 0, 1], [-1, 1.2, 0, 1]], np.float32)
+    >>> frags = persp.rasterize(pos, [[0, 1, 2]], (4, 4))
+    >>> frags.tri_id  # the lower-left half (pixel centers x + y < 0.2 in NDC)
+    array([[ 0, -1, -1, -1],
+           [ 0,  0, -1, -1],
+           [ 0,  0,  0, -1],
+           [ 0,  0,  0,  0]], dtype=int32)
+    >>> [round(float(b), 3) for b in frags.bary[1, 0]]  # at NDC (-0.75, 0.25): (1 - u - v, u, v)
+    [0.318, 0.114, 0.568]
+    """
+    height, width = _convert.resolution(resolution)
+    pos = _convert.float_rows(pos, "pos", 4)
+    tri = _convert.index_rows(tri, "tri", 3)
+    cull = _convert.choice(cull, "cull", _CULL)
+    if out is not None and not isinstance(out, Fragments):
+        raise TypeError(f"out: expected a persp.Fragments, got {type(out).__name__}")
+    return _rasterize(pos, tri, height, width, cull, _convert.threads(threads), bool(simd), out)

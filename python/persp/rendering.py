@@ -1,0 +1,70 @@
+"""Rendering a mesh to an image: ``render``, with a camera that fits the mesh by default.
+
+>>> import numpy as np, persp
+>>> square = (np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32), [[0, 1, 2], [0, 2, 3]])
+>>> cam = persp.Camera.look_at(eye=(0, 0, 3), target=(0, 0, 0), fov=90)
+>>> image, gbuffer = persp.render(square, cam, (32, 32), shade="lambert", gbuffer=True)
+>>> image.shape, image.dtype
+((32, 32, 3), dtype('float32'))
+>>> gbuffer["tri_id"][[0, 14, 14], [0, 18, 14]].tolist()  # a corner (empty), below and above the diagonal
+[-1, 0, 1]
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _convert
+from . import _persp
+from .camera import Camera
+from .mesh import as_mesh, native
+
+__all__ = ["SHADES", "render"]
+
+SHADES = ("albedo", "normals", "normals-camera", "depth", "uv", "triangle", "bary", "lambert", "phong")
+
+
+def render(mesh: Any, camera: Optional[Camera] = None, size: Tuple[int, int] = (512, 512), shade: str = "lambert", *,
+           background: Union[str, Sequence[float]] = "white", cull: str = "none", filter: str = "trilinear",
+           colormap: str = "viridis", legend: bool = False, gbuffer: bool = False,
+           threads: Optional[int] = None) -> Union[np.ndarray, Tuple[np.ndarray, Dict[str, np.ndarray]]]:
+    """Render a mesh to a float32 image in 0..1.
+
+    Args:
+        mesh: a ``persp.Mesh``, trimesh ``Trimesh``, Open3D ``TriangleMesh`` or (vertices, faces).
+        camera: a ``Camera``; None frames the whole mesh (``Camera.fit``).
+        size: (height, width).
+        shade: one of ``SHADES``: albedo, normals, normals-camera, depth, uv, triangle, bary,
+            lambert, phong.
+        background: "white", "black", "transparent" (adds alpha), "#rrggbb" or an RGB triple.
+        cull: "none", "back" or "front".
+        filter: texture filter: "nearest", "bilinear", "trilinear" (mip-mapped, default) or "anisotropic".
+        colormap: depth coloring, "viridis" or "gray" (one channel).
+        legend: draw the depth range into "depth" images.
+        gbuffer: also return a dict of every G-buffer array (tri_id, bary, depth, w, view_depth,
+            position, normal, uv if any, image).
+
+    Returns:
+        (H, W, 3) RGB, (H, W, 4) RGBA on a transparent background, (H, W) or (H, W, 2) for gray
+        depth; with ``gbuffer=True`` a pair (image, dict).
+    """
+    h, w = _convert.resolution(size, "size")
+    if not isinstance(background, str):
+        rgb = np.asarray(background, np.float64).reshape(-1)
+        if rgb.shape != (3,):
+            raise ValueError(f"background: expected 3 numbers in 0..1, got {background!r}")
+        background = ",".join(repr(float(c)) for c in rgb)
+    options = _persp.RenderOptions(
+        h, w, shade=_convert.choice(shade, "shade", SHADES), filter=str(filter), colormap=str(colormap),
+        legend=bool(legend), cull=str(cull), background=str(background), threads=_convert.threads(threads),
+    )
+    m = as_mesh(mesh)
+    if camera is None:
+        camera = Camera.fit(m, aspect=w / h)
+    if not isinstance(camera, Camera):
+        raise TypeError(f"camera: expected a persp.Camera, got {type(camera).__name__}")
+    out, _range = _persp.render(native(m), camera._native, options)
+    image = out["image"]
+    return (image, out) if gbuffer else image

@@ -121,3 +121,16 @@ def test_derivatives_with_out_fill_it_and_check_its_shape():
     assert d_dx.shape == d_dy.shape == (8, 10, 2)
     with pytest.raises(ValueError, match="out: expected a float32 array of shape"):
         persp.interpolate(attr, frags, tri, out=np.zeros((8, 10, 3), np.float32), derivatives=True)
+
+
+def test_derivatives_come_as_a_named_tuple_that_unpacks_as_before():
+    pos = np.array([[-1, -1, 0, 1], [1, -1, 0, 2], [0, 1, 0, 1]], np.float32)
+    tri = np.array([[0, 1, 2]])
+    frags = persp.rasterize(pos, tri, (8, 10))
+    result = persp.interpolate([0.0, 1.0, 0.5], frags, tri, derivatives=True)
+    assert isinstance(result, persp.Interpolated) and isinstance(result, tuple) and len(result) == 3
+    values, d_dx, d_dy = result
+    assert result.values is values and result.d_dx is d_dx and result.d_dy is d_dy
+    assert result._fields == ("values", "d_dx", "d_dy")
+    np.testing.assert_array_equal(result.values, persp.interpolate([0.0, 1.0, 0.5], frags, tri))
+    assert result.d_dx.shape == result.d_dy.shape == (8, 10)

@@ -154,6 +154,29 @@ def test_interpolate_array_likes_give_the_same_bytes():
         assert persp.interpolate(a, frags, t).tobytes() == ref
 
 
+def _unaligned(arr):
+    """A C-contiguous copy of ``arr`` that starts one byte into a buffer (not aligned)."""
+    buf = np.zeros(arr.nbytes + 1, np.uint8)
+    out = np.frombuffer(buf.data, dtype=arr.dtype, count=arr.size, offset=1).reshape(arr.shape)
+    out[...] = arr
+    assert out.flags.c_contiguous and not out.flags.aligned
+    return out
+
+
+def test_unaligned_contiguous_arrays_give_the_same_bytes():
+    """issue 18, item 11: an unaligned but C-contiguous pos was refused as "expected a
+    C-contiguous array"; arrays of every input are now taken (copied) as their aligned twins."""
+    pos, tri = scene(60)
+    frags = persp.rasterize(pos, tri, (H, W))
+    assert_same_bytes(persp.rasterize(_unaligned(pos), _unaligned(tri), (H, W)), frags)
+    attr = np.random.default_rng(3).uniform(-1, 1, (len(pos), 2)).astype(np.float32)
+    ref = persp.interpolate(attr, frags, tri)
+    assert persp.interpolate(_unaligned(attr), frags, _unaligned(tri.astype(np.int64))).tobytes() == ref.tobytes()
+    image = np.random.default_rng(4).uniform(0, 1, (8, 8, 3)).astype(np.float32)
+    tex = persp.Texture(image)
+    assert persp.texture(persp.Texture(_unaligned(image)), _unaligned(ref)).tobytes() == persp.texture(tex, ref).tobytes()
+
+
 def test_inputs_are_not_modified():
     pos, tri = scene(60)
     pos64 = pos.astype(np.float64)

@@ -12,6 +12,12 @@ from typing import Any
 import numpy as np
 
 
+def native(arr: Any, dtype: Any = None) -> np.ndarray:
+    """``arr`` as the native module reads arrays: C-contiguous and aligned to its dtype (a view
+    into a byte buffer at an odd offset is copied), of ``dtype`` if given; no copy otherwise."""
+    return np.require(arr, dtype=dtype, requirements=["C_CONTIGUOUS", "ALIGNED"])
+
+
 def _asarray(value: Any, name: str) -> np.ndarray:
     try:
         arr = np.asarray(value)
@@ -32,7 +38,7 @@ def float_rows(value: Any, name: str, columns: int | None) -> np.ndarray:
             raise ValueError(f"{name}: expected an (N, C) or (N,) array, got shape {arr.shape}")
     elif arr.ndim != 2 or arr.shape[1] != columns:
         raise ValueError(f"{name}: expected an (N, {columns}) array, got shape {arr.shape}")
-    return np.ascontiguousarray(arr, dtype=np.float32)
+    return native(arr, np.float32)
 
 
 def index_rows(value: Any, name: str, columns: int) -> np.ndarray:
@@ -52,10 +58,10 @@ def index_rows(value: Any, name: str, columns: int) -> np.ndarray:
             raise IndexError(f"{name}: triangle {row} refers to vertex {arr.flat[np.abs(arr).argmax()]:g}, which is out of range")
         arr = arr.astype(np.int64)
     if arr.dtype == np.int32:
-        return np.ascontiguousarray(arr)
+        return native(arr)
     if arr.dtype.kind == "u" and arr.dtype.itemsize >= 8 and arr.size and arr.max() > np.iinfo(np.int64).max:
         raise IndexError(f"{name}: index {int(arr.max())} is out of range")
-    return np.ascontiguousarray(arr, dtype=np.int64)
+    return native(arr, np.int64)
 
 
 def resolution(value: Any, name: str = "resolution") -> tuple[int, int]:

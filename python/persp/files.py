@@ -22,6 +22,7 @@ from typing import Any, Dict, Union
 
 import numpy as np
 
+from . import _convert
 from . import _persp
 from .mesh import Material, Mesh
 
@@ -78,5 +79,5 @@ def save(path: Union[str, Path], data: Union[np.ndarray, Dict[str, Any]]) -> Non
             arr = arr.astype(np.int32)
         elif arr.dtype.kind not in "iu":
             raise TypeError(f"{name}: expected a numeric array, got dtype {arr.dtype}")
-        arrays[str(name)] = np.ascontiguousarray(arr)
+        arrays[str(name)] = _convert.native(arr)
     _persp.save(str(path), arrays, several)

@@ -78,7 +78,7 @@ def _texture(value: Any, name: str) -> Optional[np.ndarray]:
         arr = np.repeat(arr, 3, axis=2)
     if arr.shape[2] == 3:
         arr = np.concatenate([arr, np.full(arr.shape[:2] + (1,), 255, np.uint8)], axis=2)
-    return np.ascontiguousarray(arr)
+    return _convert.native(arr)
 
 
 def _rgba(value: Any) -> Tuple[float, float, float, float]:
@@ -97,7 +97,7 @@ def _colors(value: Any) -> Optional[np.ndarray]:
     arr = arr.astype(np.float32) / 255.0 if arr.dtype == np.uint8 else arr.astype(np.float32)
     if arr.shape[1] == 3:
         arr = np.concatenate([arr, np.ones((len(arr), 1), np.float32)], axis=1)
-    return np.ascontiguousarray(arr)
+    return _convert.native(arr)
 
 
 def native(m: Mesh) -> "_persp.Mesh":

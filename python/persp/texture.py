@@ -60,11 +60,11 @@ def _image(value: Any, name: str, float_only: bool = False) -> np.ndarray:
     if arr.ndim != 3:
         raise ValueError(f"{name}: expected an (H, W) or (H, W, C) image, got shape {arr.shape}")
     if arr.dtype == np.uint8 and not float_only:
-        return np.ascontiguousarray(arr)
+        return _convert.native(arr)
     if arr.dtype.kind != "f":
         wanted = "float32" if float_only else "uint8 or float32"
         raise TypeError(f"{name}: expected a {wanted} image, got dtype {arr.dtype}")
-    return np.ascontiguousarray(arr, dtype=np.float32)
+    return _convert.native(arr, dtype=np.float32)
 
 
 class Texture:
@@ -223,10 +223,10 @@ def texture(
         d = _coords(d, name)
         if d.shape != uv.shape:
             raise ValueError(f"{name}: expected the shape of uv {uv.shape}, got {d.shape}")
-        flat.append(np.ascontiguousarray(d.reshape(-1, 2), dtype=np.float32))
+        flat.append(_convert.native(d.reshape(-1, 2), np.float32))
     out = _texture(
         tex._native,
-        np.ascontiguousarray(uv.reshape(-1, 2), dtype=np.float32),
+        _convert.native(uv.reshape(-1, 2), np.float32),
         flat[0],
         flat[1],
         *_sampler(filter, wrap, border, max_anisotropy),

@@ -2,6 +2,11 @@
 
 dtype problems raise TypeError (complex numbers, strings, objects, fractional indices); shape
 problems raise ValueError. Arrays that already have the right dtype and layout are not copied.
+
+The layers' split, so that each check is made once: this module checks types, shapes and what
+cannot cross to Rust at all (an int beyond 64 bits, a negative count); every range (resolution
+limits, thread counts, line sizes, anisotropy, index bounds) is the Rust side's to check, and its
+message is the one the user sees.
 """
 
 from __future__ import annotations

@@ -43,7 +43,12 @@ impl Fragments {
     }
 
     fn __repr__(&self) -> String {
-        format!("Fragments(resolution=({}, {}), triangles={})", self.res.height(), self.res.width(), self.triangles.count())
+        format!(
+            "Fragments(resolution=({}, {}), triangles={})",
+            self.res.height(),
+            self.res.width(),
+            self.triangles.count()
+        )
     }
 }
 

@@ -24,7 +24,11 @@ pub fn rasterize<'py>(
     out: Option<Bound<'py, Fragments>>,
 ) -> PyResult<Py<Fragments>> {
     let res = resolution(height, width)?;
-    let opts = RasterOptions { cull: cull.parse::<CullMode>().map_err(to_py)?, threads, simd };
+    let opts = RasterOptions {
+        cull: cull.parse::<CullMode>().map_err(to_py)?,
+        threads,
+        simd,
+    };
     let pos = rows::<f32, 4>(&pos, "pos")?;
     let mesh = with_index_rows!(&tri, "tri", 3, |t| ClipMesh::new(pos, t)).map_err(to_py)?;
     new_or_over(

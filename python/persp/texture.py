@@ -72,8 +72,9 @@ class Texture:
 
     Args:
         image: (H, W) or (H, W, C) with 1 to 4 channels, uint8 or float (float64 is converted
-            to float32); any size up to 16384 a side (not only powers of two). Row 0 is the top
-            of the image (``v = 0``).
+            to float32); any size (not only powers of two) up to 16384 a side and 2**26 texels
+            in all (8192 x 8192, or 16384 x 4096: the resolution limits of ``rasterize``). Row 0
+            is the top of the image (``v = 0``).
         color_space: for uint8 images, "srgb" (default: decoded to linear) or "linear"
             (``value / 255``). Float images are linear.
 
@@ -85,6 +86,16 @@ class Texture:
         ValueError: a bad shape, size, channel count, a non-finite texel, or "srgb" with a
             float image.
         TypeError: a dtype that is neither uint8 nor float.
+
+    >>> import numpy as np, persp
+    >>> persp.Texture(np.zeros((3, 5), np.uint8))  # one channel; levels 5 x 3, 2 x 1, 1 x 1
+    Texture(3 x 5, channels=1, levels=3)
+    >>> persp.Texture(np.zeros((16385, 1), np.uint8))
+    Traceback (most recent call last):
+    ValueError: image: height must be between 1 and 16384 texels, got 16385
+    >>> persp.Texture(np.zeros((8193, 8192), np.uint8))  # refused before any texel is read
+    Traceback (most recent call last):
+    ValueError: image: 8192 x 8193 texels is more than the limit of 67108864
     """
 
     __slots__ = ("_native",)

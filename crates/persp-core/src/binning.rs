@@ -3,13 +3,15 @@
 //! The image is cut into tiles of `TILE_W x TILE_H` pixels. A piece is binned into every tile its
 //! bounding box touches, except tiles that one of its edges rejects wholly (the edge's largest
 //! value over the tile's pixel centers is negative: llvmpipe's trivial reject). A tile that all
-//! three edges accept wholly is marked [`FULL`], so the rasterizer skips coverage there.
+//! three edges accept wholly is flagged ([`BinEntry::covering_tile`]), so the rasterizer skips
+//! coverage there.
 //!
 //! Bins keep submission (triangle index) order, which together with the depth test's tie rule
 //! makes the output independent of how tiles are spread over threads.
 
 use rayon::prelude::*;
 
+use crate::bin_entry::BinEntry;
 use crate::setup::{CoverageTri, SetupBatch};
 
 /// Tile width in pixels: a row of a tile is 256 bytes of depth, four cache lines.
@@ -17,24 +19,10 @@ pub const TILE_W: usize = 64;
 /// Tile height in pixels; the tile's scratch (f32 depth + u32 id) is 16 KiB, within L1.
 pub const TILE_H: usize = 32;
 
-/// Triangles per setup batch, the unit of parallel setup work. Batches stay separate (no copy
-/// into one array): a bin entry names its batch and its piece within it.
-pub const BATCH_TRIANGLES: usize = 4096;
-
-/// Bits of a bin entry for the piece within its batch: a batch has at most 7 pieces a triangle
-/// (a triangle clipped by 6 planes has at most 9 corners), 28672 < 2^15.
-const LOCAL_BITS: u32 = 15;
-
-/// Bin entries carry this bit when the piece covers every pixel center of the tile it is binned
-/// in (within its bounding box).
-pub const FULL: u32 = 1 << 31;
-
 /// The piece a bin entry names, and whether it covers the whole tile.
 #[inline(always)]
-pub fn lookup(batches: &[SetupBatch], entry: u32) -> (&CoverageTri, bool) {
-    let batch = ((entry & !FULL) >> LOCAL_BITS) as usize;
-    let local = (entry & ((1 << LOCAL_BITS) - 1)) as usize;
-    (&batches[batch].coverage[local], entry & FULL != 0)
+pub fn lookup(batches: &[SetupBatch], entry: BinEntry) -> (&CoverageTri, bool) {
+    (&batches[entry.batch()].coverage[entry.local()], entry.covers_tile())
 }
 
 /// How an image is cut into tiles.
@@ -65,11 +53,11 @@ impl TileGrid {
 #[derive(Debug)]
 pub struct TileBins<'a> {
     pub grid: TileGrid,
-    pub bins: &'a [Vec<u32>],
+    pub bins: &'a [Vec<BinEntry>],
 }
 
 impl TileBins<'_> {
-    pub fn bin(&self, tile_row: usize, tile_col: usize) -> &[u32] {
+    pub fn bin(&self, tile_row: usize, tile_col: usize) -> &[BinEntry] {
         &self.bins[tile_row * self.grid.cols + tile_col]
     }
 }
@@ -79,9 +67,9 @@ impl TileBins<'_> {
 #[derive(Debug, Default)]
 pub struct StagedBatch {
     /// `(tile, entry)` pairs in piece order.
-    pairs: Vec<(u32, u32)>,
+    pairs: Vec<(u32, BinEntry)>,
     /// The same pairs grouped by row of tiles, in piece order within a row.
-    by_row: Vec<(u32, u32)>,
+    by_row: Vec<(u32, BinEntry)>,
     /// `by_row[row_start[r]..row_start[r + 1]]` are the pairs of tile row `r`.
     row_start: Vec<u32>,
 }
@@ -93,8 +81,7 @@ impl StagedBatch {
     fn stage(&mut self, grid: TileGrid, batch_index: usize, batch: &SetupBatch) {
         self.pairs.clear();
         for (local, piece) in batch.coverage.iter().enumerate() {
-            let index = ((batch_index as u32) << LOCAL_BITS) | local as u32;
-            push_tiles(grid, piece, index, &mut self.pairs);
+            push_tiles(grid, piece, BinEntry::new(batch_index, local), &mut self.pairs);
         }
         let row_of = |tile: u32| tile as usize / grid.cols;
         self.row_start.clear();
@@ -105,7 +92,7 @@ impl StagedBatch {
         for r in 0..grid.rows {
             self.row_start[r + 1] += self.row_start[r];
         }
-        self.by_row.resize(self.pairs.len(), (0, 0));
+        self.by_row.resize(self.pairs.len(), (0, BinEntry::new(0, 0)));
         let mut next = self.row_start.clone();
         for &pair in &self.pairs {
             let slot = &mut next[row_of(pair.0)];
@@ -115,7 +102,7 @@ impl StagedBatch {
     }
 
     /// The pairs of tile row `r`.
-    fn row(&self, r: usize) -> &[(u32, u32)] {
+    fn row(&self, r: usize) -> &[(u32, BinEntry)] {
         &self.by_row[self.row_start[r] as usize..self.row_start[r + 1] as usize]
     }
 }
@@ -124,7 +111,7 @@ impl StagedBatch {
 /// and `staged` (one per batch). Runs in parallel, in two steps that keep triangle order: each
 /// batch lists its `(tile, entry)` pairs grouped by row of tiles; then each row of tiles takes,
 /// batch after batch, the pairs of that row.
-pub fn bin_pieces(grid: TileGrid, batches: &[SetupBatch], staged: &mut Vec<StagedBatch>, bins: &mut Vec<Vec<u32>>) {
+pub fn bin_pieces(grid: TileGrid, batches: &[SetupBatch], staged: &mut Vec<StagedBatch>, bins: &mut Vec<Vec<BinEntry>>) {
     staged.resize_with(batches.len(), StagedBatch::default);
     staged.par_iter_mut().zip(batches).enumerate().for_each(|(b, (st, batch))| st.stage(grid, b, batch));
     bins.resize_with(grid.rows * grid.cols, Vec::new);
@@ -140,12 +127,12 @@ pub fn bin_pieces(grid: TileGrid, batches: &[SetupBatch], staged: &mut Vec<Stage
 }
 
 /// The `(tile, entry)` pairs of one piece: every tile its bounding box touches that no edge
-/// rejects, flagged [`FULL`] where all three accept the whole tile.
-fn push_tiles(grid: TileGrid, piece: &CoverageTri, index: u32, pairs: &mut Vec<(u32, u32)>) {
+/// rejects, flagged as covering it where all three accept the whole tile.
+fn push_tiles(grid: TileGrid, piece: &CoverageTri, entry: BinEntry, pairs: &mut Vec<(u32, BinEntry)>) {
     let [r0, r1, c0, c1] = piece.bbox.map(|v| v as usize);
     let (tr0, tr1, tc0, tc1) = (r0 / TILE_H, r1 / TILE_H, c0 / TILE_W, c1 / TILE_W);
     if tr0 == tr1 && tc0 == tc1 {
-        pairs.push(((tr0 * grid.cols + tc0) as u32, index));
+        pairs.push(((tr0 * grid.cols + tc0) as u32, entry));
         return;
     }
     for tr in tr0..=tr1 {
@@ -157,7 +144,7 @@ fn push_tiles(grid: TileGrid, piece: &CoverageTri, index: u32, pairs: &mut Vec<(
                 continue;
             }
             let full = piece.edges.iter().all(|e| e.min_over(rows, cols) >= 0);
-            pairs.push(((tr * grid.cols + tc) as u32, index | if full { FULL } else { 0 }));
+            pairs.push(((tr * grid.cols + tc) as u32, if full { entry.covering_tile() } else { entry }));
         }
     }
 }

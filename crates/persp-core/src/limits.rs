@@ -10,9 +10,8 @@ pub const MAX_SIDE: usize = 16_384;
 /// 24 bytes a pixel, so this caps it at 1.5 GiB.
 pub const MAX_PIXELS: usize = 1 << 26;
 
-/// The largest number of triangles (or segments, or points) in one call (2^28, 268 million): a
-/// bin entry packs a setup batch number (16 bits), a piece within it (15 bits) and a flag into
-/// 32 bits (`binning`).
+/// The largest number of triangles (or segments, or points) in one call (2^28, 268 million): so
+/// that a bin entry's batch number fits its bits (`bin_entry` asserts it at compile time).
 pub const MAX_PRIMITIVES: usize = 1 << 28;
 
 /// The largest number of vertices in one call (indices are validated into `u32`).

@@ -1,17 +1,22 @@
-//! The only place that calls the stages in order (see the crate doc for the list).
+//! **The one driver**: the only place that calls the stages in order (see the crate doc for the
+//! list), for every primitive kind. Triangles, segments and points differ only in their setup and
+//! in the weight rule their resolve applies ([`Primitives`]); the order of the stages, the
+//! parallel split, the depth test, the target (a new G-buffer, or drawing over an existing one)
+//! and the reused working memory are the same for all of them.
 
 use std::sync::Mutex;
 
 use rayon::prelude::*;
 
-use crate::binning::{BATCH_TRIANGLES, StagedBatch, TILE_H, TileBins, TileGrid, bin_pieces};
+use crate::bin_entry::BATCH_PRIMITIVES;
+use crate::binning::{StagedBatch, TILE_H, TILE_W, TileBins, TileGrid, bin_pieces};
 use crate::clip::ClipPlanes;
 use crate::error::Result;
-use crate::fragments::{TriangleData, Fragments, GBufferMut};
+use crate::fragments::{Fragments, GBufferMut, TriangleData};
 use crate::input::{ClipMesh, CullMode, Resolution};
-use crate::raster::{TileScratch, raster_tile};
+use crate::raster::{EMPTY, TileScratch, raster_tile, raster_tile_over};
 use crate::resolve::{RowStaging, StreamPattern, resolve_band};
-use crate::setup::{ClippedPiece, Plane, SetupBatch, SetupContext};
+use crate::setup::{Plane, SetupBatch, SetupContext};
 use crate::store::{self, Stores};
 use crate::threads;
 use crate::viewport::Viewport;
@@ -89,96 +94,240 @@ fn render(
     pattern: StreamPattern,
 ) -> Result<()> {
     out.check(res)?;
-    Workspace::with_cached(|ws| ws.run(mesh, res, opts, out, triangles, stores, pattern))
+    let viewport = Viewport::new(res);
+    let kind = Triangles { mesh, ctx: SetupContext { viewport, res, cull: opts.cull }, planes: ClipPlanes::new(&viewport), stores, pattern };
+    draw(&kind, res, opts.threads, opts.simd, out, |batches| {
+        let clipped: Vec<_> = batches.iter().flat_map(|b| b.clipped.iter().copied()).collect();
+        triangles.refill(mesh, res, &clipped);
+    })
 }
 
-/// The working memory of one call (setup batches, pieces, bins), kept between calls so that
-/// repeated frames allocate nothing: O(triangles), no per-pixel or per-triangle allocation.
-#[derive(Default)]
-struct Workspace {
-    batches: Vec<SetupBatch>,
-    clipped: Vec<ClippedPiece>,
-    staged: Vec<StagedBatch>,
-    bins: Vec<Vec<u32>>,
-}
+/// A primitive kind, as the driver sees it: how its pieces are set up, and the weight rule its
+/// resolve applies to the pixels they win.
+pub(crate) trait Primitives: Sync {
+    /// What resolve reads per setup batch besides the [`SetupBatch`] (triangles keep their
+    /// weight planes in the batch itself; segments and points keep theirs here).
+    type Extra: Default + Send + Sync + 'static;
+    /// A worker's reusable resolve state.
+    type BandState: Default + Send;
 
-impl Workspace {
-    /// Runs `f` with a workspace from the process-wide cache (or a new one if another call holds
-    /// them all), and returns it to the cache afterwards.
-    fn with_cached<T>(f: impl FnOnce(&mut Workspace) -> T) -> T {
-        static CACHE: Mutex<Vec<Workspace>> = Mutex::new(Vec::new());
-        let take = || CACHE.lock().unwrap_or_else(|e| e.into_inner()).pop();
-        let mut ws = take().unwrap_or_default();
-        let out = f(&mut ws);
-        CACHE.lock().unwrap_or_else(|e| e.into_inner()).push(ws);
-        out
-    }
+    /// The number of primitives.
+    fn count(&self) -> usize;
 
+    /// Where the pieces are drawn.
+    fn target(&self) -> Target<'_>;
+
+    /// The process-wide cache of this kind's working memory.
+    fn cache() -> &'static WorkspaceCache<Self::Extra>;
+
+    /// Sets up primitives `first..end` (one batch, `first` a multiple of [`BATCH_PRIMITIVES`]),
+    /// in order, into the emptied `batch` and `extra`.
+    fn setup_batch(&self, first: usize, end: usize, batch: &mut SetupBatch, extra: &mut Self::Extra);
+
+    /// Resolves a band of tiles (rastered by the driver, left to right) into `band`, its image
+    /// rows `first_row..`, `width` pixels a row. Under [`Target::Over`] the pixels no piece won
+    /// must be left as they are.
     #[allow(clippy::too_many_arguments)]
-    fn run(
-        &mut self,
-        mesh: &ClipMesh,
-        res: Resolution,
-        opts: &RasterOptions,
-        out: GBufferMut,
-        triangles: &mut TriangleData,
-        stores: Stores,
-        pattern: StreamPattern,
-    ) -> Result<()> {
-        let pool = threads::pool(threads::thread_count(opts.threads)?)?;
-        pool.install(|| {
-            let viewport = Viewport::new(res);
-            self.setup_all(mesh, viewport, res, opts.cull);
-            let grid = TileGrid::new(res.width(), res.height());
-            bin_pieces(grid, &self.batches, &mut self.staged, &mut self.bins);
-            let bins = TileBins { grid, bins: &self.bins };
-            raster_and_resolve(&self.batches, &bins, out, opts.simd, stores, pattern);
-            self.clipped.clear();
-            self.clipped.extend(self.batches.iter().flat_map(|b| b.clipped.iter().copied()));
-            triangles.refill(mesh, res, &self.clipped);
-        });
-        Ok(())
-    }
+    fn resolve_band(
+        &self,
+        first_row: i64,
+        tiles: &[TileScratch],
+        batches: &[SetupBatch],
+        extras: &[Self::Extra],
+        state: &mut Self::BandState,
+        band: GBufferMut<'_>,
+        width: usize,
+        simd: bool,
+    );
+}
 
-    /// Clip and setup for every triangle, in parallel batches (kept in triangle order).
-    fn setup_all(&mut self, mesh: &ClipMesh, viewport: Viewport, res: Resolution, cull: CullMode) {
-        let planes = ClipPlanes::new(&viewport);
-        let ctx = SetupContext { viewport, res, cull };
-        let n = mesh.triangles().len();
-        self.batches.resize_with(n.div_ceil(BATCH_TRIANGLES), Default::default);
-        self.batches.par_iter_mut().enumerate().for_each(|(chunk, batch)| {
-            batch.clear();
-            batch.planes.resize(BATCH_TRIANGLES, [Plane::default(); 3]);
-            for t in chunk * BATCH_TRIANGLES..((chunk + 1) * BATCH_TRIANGLES).min(n) {
-                let corners = mesh.corners(t);
-                ctx.setup(t as u32, &corners, &planes.clip(&corners), batch);
-            }
-        });
+/// Where a kind's pieces are drawn.
+#[derive(Debug, Clone, Copy)]
+pub enum Target<'a> {
+    /// Into a new G-buffer: every pixel is written.
+    Clear,
+    /// Over the G-buffer's current content ([`Over`]).
+    Over(Over<'a>),
+}
+
+/// How the depth test sees what a G-buffer holds before drawing over it: each tile is seeded from
+/// it, so the new pieces must beat what is there. The key of an existing pixel is its stored
+/// depth, which is the key its own depth test used, plus a bias ([`Over::bias_of`]), rounded to
+/// f32 (a bias below half an f32 step of the depth has no effect). So drawing over decides every
+/// pixel as drawing everything in one pass would, but for the bias. Tiles that no piece touches
+/// are not visited, and pixels no piece wins keep every plane as it was.
+#[derive(Debug, Clone, Copy)]
+pub struct Over<'a> {
+    /// Added to every existing pixel's depth.
+    pub bias: f64,
+    /// Added as well to the depth of pixels whose id is an index into it (a per-triangle,
+    /// slope-scaled bias; see `lines::wireframe`).
+    pub per_id: &'a [f64],
+}
+
+impl Over<'_> {
+    /// The bias an existing pixel of id `id` gets.
+    pub fn bias_of(&self, id: i32) -> f64 {
+        self.bias + usize::try_from(id).ok().and_then(|i| self.per_id.get(i)).copied().unwrap_or(0.0)
     }
 }
 
-/// Tiles in parallel: each worker takes a band of `TILE_H` image rows (disjoint slices of the
-/// output: no locking, no unsafe), rasters its tiles left to right, then resolves the band row by
-/// row across the whole image width.
-fn raster_and_resolve(
+/// The working memory of one call (setup batches, the kind's extras, binning), kept between calls
+/// so that repeated frames allocate nothing: O(primitives), no per-pixel or per-primitive
+/// allocation.
+pub(crate) struct Workspace<E> {
+    batches: Vec<SetupBatch>,
+    extras: Vec<E>,
+    staged: Vec<StagedBatch>,
+    bins: Vec<Vec<crate::bin_entry::BinEntry>>,
+}
+
+impl<E> Default for Workspace<E> {
+    fn default() -> Self {
+        Workspace { batches: Vec::new(), extras: Vec::new(), staged: Vec::new(), bins: Vec::new() }
+    }
+}
+
+/// Workspaces not in use, one per call that ran at the same time as another.
+pub(crate) type WorkspaceCache<E> = Mutex<Vec<Workspace<E>>>;
+
+/// Draws `kind`'s primitives into `out` (checked by the caller to be `res`'s size), then calls
+/// `finish` with the setup batches (for the per-primitive data the G-buffer keeps), all on the
+/// pool of `threads` workers.
+pub(crate) fn draw<K: Primitives>(
+    kind: &K,
+    res: Resolution,
+    threads: Option<usize>,
+    simd: bool,
+    out: GBufferMut,
+    finish: impl FnOnce(&[SetupBatch]) + Send,
+) -> Result<()> {
+    let pool = threads::pool(threads::thread_count(threads)?)?;
+    let take = || K::cache().lock().unwrap_or_else(|e| e.into_inner()).pop();
+    let mut ws = take().unwrap_or_default();
+    pool.install(|| {
+        setup_all(kind, &mut ws);
+        let grid = TileGrid::new(res.width(), res.height());
+        bin_pieces(grid, &ws.batches, &mut ws.staged, &mut ws.bins);
+        let bins = TileBins { grid, bins: &ws.bins };
+        raster_and_resolve(kind, &ws.batches, &ws.extras, &bins, out, simd);
+        finish(&ws.batches);
+    });
+    K::cache().lock().unwrap_or_else(|e| e.into_inner()).push(ws);
+    Ok(())
+}
+
+/// Setup of every primitive, in parallel batches (kept in primitive order).
+fn setup_all<K: Primitives>(kind: &K, ws: &mut Workspace<K::Extra>) {
+    let n = kind.count();
+    let batches = n.div_ceil(BATCH_PRIMITIVES);
+    ws.batches.resize_with(batches, Default::default);
+    ws.extras.resize_with(batches, Default::default);
+    ws.batches.par_iter_mut().zip(ws.extras.par_iter_mut()).enumerate().for_each(|(b, (batch, extra))| {
+        batch.clear();
+        let first = b * BATCH_PRIMITIVES;
+        kind.setup_batch(first, (first + BATCH_PRIMITIVES).min(n), batch, extra);
+    });
+}
+
+/// Bands in parallel: each worker takes a band of `TILE_H` image rows (disjoint slices of the
+/// output: no locking, no unsafe), rasters its tiles left to right, then resolves the band.
+fn raster_and_resolve<K: Primitives>(
+    kind: &K,
     batches: &[SetupBatch],
+    extras: &[K::Extra],
     bins: &TileBins<'_>,
     out: GBufferMut,
     simd: bool,
-    stores: Stores,
-    pattern: StreamPattern,
 ) {
     let grid = bins.grid;
-    let init = <(Vec<TileScratch>, RowStaging)>::default;
-    out.for_each_band(grid.width, TILE_H, init, |tile_row, (tiles, stage), band| {
+    let target = kind.target();
+    let init = <(Vec<TileScratch>, K::BandState)>::default;
+    out.for_each_band(grid.width, TILE_H, init, |tile_row, (tiles, state), band| {
         tiles.resize_with(grid.cols, TileScratch::default);
         for (tile_col, tile) in tiles.iter_mut().enumerate() {
             let (rows, cols) = grid.tile_rect(tile_row, tile_col);
-            raster_tile(rows, cols, bins.bin(tile_row, tile_col), batches, tile, simd);
+            let bin = bins.bin(tile_row, tile_col);
+            match target {
+                Target::Clear => raster_tile(rows, cols, bin, batches, tile, simd),
+                Target::Over(over) => {
+                    tile.sole = None;
+                    tile.empty = bin.is_empty();
+                    if !tile.empty {
+                        seed(rows, cols, grid.width, &band, over, tile);
+                        raster_tile_over(rows, cols, bin, batches, tile, simd);
+                    }
+                }
+            }
         }
-        resolve_band((tile_row * TILE_H) as i64, tiles, batches, stage, band, grid.width, simd, stores, pattern);
+        kind.resolve_band((tile_row * TILE_H) as i64, tiles, batches, extras, state, band, grid.width, simd);
         store::fence();
     });
+}
+
+/// Fills a tile's scratch from the band's existing pixels (the band starts at the tile's first
+/// row; `width` is the image width): [`Over`]'s keys, and no winner yet.
+fn seed(rows: (i64, i64), cols: (i64, i64), width: usize, band: &GBufferMut<'_>, over: Over, scratch: &mut TileScratch) {
+    let n = (cols.1 - cols.0 + 1) as usize;
+    for local in 0..=(rows.1 - rows.0) as usize {
+        let src = local * width + cols.0 as usize;
+        let dst = local * TILE_W;
+        for i in 0..n {
+            scratch.depth[dst + i] = (f64::from(band.depth[src + i]) + over.bias_of(band.tri_id[src + i])) as f32;
+            scratch.id[dst + i] = EMPTY;
+        }
+    }
+}
+
+/// Triangles: setup clips (near/far, guard band), snaps and culls each one and keeps its weight
+/// planes in the batch; resolve computes `b_i / w` from them (`resolve`). Drawn into a new
+/// G-buffer only (no API draws triangles over one).
+struct Triangles<'a> {
+    mesh: &'a ClipMesh<'a>,
+    ctx: SetupContext,
+    planes: ClipPlanes,
+    stores: Stores,
+    pattern: StreamPattern,
+}
+
+impl Primitives for Triangles<'_> {
+    type Extra = ();
+    type BandState = RowStaging;
+
+    fn count(&self) -> usize {
+        self.mesh.triangles().len()
+    }
+
+    fn target(&self) -> Target<'_> {
+        Target::Clear
+    }
+
+    fn cache() -> &'static WorkspaceCache<()> {
+        static CACHE: WorkspaceCache<()> = Mutex::new(Vec::new());
+        &CACHE
+    }
+
+    fn setup_batch(&self, first: usize, end: usize, batch: &mut SetupBatch, _: &mut ()) {
+        batch.planes.resize(BATCH_PRIMITIVES, [Plane::default(); 3]);
+        for t in first..end {
+            let corners = self.mesh.corners(t);
+            self.ctx.setup(t as u32, &corners, &self.planes.clip(&corners), batch);
+        }
+    }
+
+    fn resolve_band(
+        &self,
+        first_row: i64,
+        tiles: &[TileScratch],
+        batches: &[SetupBatch],
+        _: &[()],
+        stage: &mut RowStaging,
+        band: GBufferMut<'_>,
+        width: usize,
+        simd: bool,
+    ) {
+        resolve_band(first_row, tiles, batches, stage, band, width, simd, self.stores, self.pattern);
+    }
 }
 
 #[cfg(test)]

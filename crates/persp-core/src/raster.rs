@@ -21,6 +21,7 @@
 //! plane gives. The tile then records just the piece ([`SolePiece`]), and resolve evaluates the
 //! depth plane itself, with the same expression, so the bytes are the same as the general path's.
 
+use crate::bin_entry::BinEntry;
 use crate::binning::{TILE_H, TILE_W, lookup};
 use crate::fixed::ONE_PIXEL;
 use crate::setup::{CoverageTri, Plane, SetupBatch};
@@ -75,7 +76,7 @@ impl TileScratch {
 pub fn raster_tile(
     rows: (i64, i64),
     cols: (i64, i64),
-    bin: &[u32],
+    bin: &[BinEntry],
     batches: &[SetupBatch],
     scratch: &mut TileScratch,
     simd: bool,
@@ -89,9 +90,9 @@ pub fn raster_tile(
 }
 
 /// The piece of a one-entry bin that covers every pixel center of the tile, if it does: flagged
-/// [`FULL`](crate::binning::FULL) (every center within its bounding box) and with a bounding box
+/// as covering the tile ([`BinEntry::covers_tile`]: every center within its bounding box) and with a bounding box
 /// holding the whole tile.
-fn sole_piece(rows: (i64, i64), cols: (i64, i64), bin: &[u32], batches: &[SetupBatch]) -> Option<SolePiece> {
+fn sole_piece(rows: (i64, i64), cols: (i64, i64), bin: &[BinEntry], batches: &[SetupBatch]) -> Option<SolePiece> {
     let &[entry] = bin else { return None };
     let (piece, full) = lookup(batches, entry);
     let [r0, r1, c0, c1] = piece.bbox.map(i64::from);
@@ -104,7 +105,7 @@ fn sole_piece(rows: (i64, i64), cols: (i64, i64), bin: &[u32], batches: &[SetupB
 pub fn raster_tile_over(
     rows: (i64, i64),
     cols: (i64, i64),
-    bin: &[u32],
+    bin: &[BinEntry],
     batches: &[SetupBatch],
     scratch: &mut TileScratch,
     simd: bool,
@@ -122,7 +123,7 @@ pub fn raster_tile_over(
 /// No FMA is enabled, so every result is bit-identical to the generic path (tested).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn raster_tile_avx2(rows: (i64, i64), cols: (i64, i64), bin: &[u32], batches: &[SetupBatch], scratch: &mut TileScratch) {
+fn raster_tile_avx2(rows: (i64, i64), cols: (i64, i64), bin: &[BinEntry], batches: &[SetupBatch], scratch: &mut TileScratch) {
     raster_tile_generic::<true>(rows, cols, bin, batches, scratch);
 }
 
@@ -131,7 +132,7 @@ fn raster_tile_avx2(rows: (i64, i64), cols: (i64, i64), bin: &[u32], batches: &[
 fn raster_tile_generic<const AVX2: bool>(
     rows: (i64, i64),
     cols: (i64, i64),
-    bin: &[u32],
+    bin: &[BinEntry],
     batches: &[SetupBatch],
     scratch: &mut TileScratch,
 ) {

@@ -17,7 +17,8 @@
 //! into a staging buffer (in L2) and then copied in one stream per plane, or each tile's row
 //! written where it is resolved, a wholly covered tile's straight from the vector registers.
 
-use crate::binning::{BATCH_TRIANGLES, TILE_W};
+use crate::bin_entry::BATCH_PRIMITIVES;
+use crate::binning::TILE_W;
 use crate::fragments::{GBufferMut, id_runs};
 use crate::raster::{EMPTY, SolePiece, TileScratch};
 use crate::setup::{Plane, SetupBatch};
@@ -361,7 +362,7 @@ fn sole_row_in_place(sole: SolePiece, row: i64, first_col: usize, batches: &[Set
         return false;
     }
     let id = sole.id as usize;
-    let planes = batches[id / BATCH_TRIANGLES].planes[id % BATCH_TRIANGLES];
+    let planes = batches[id / BATCH_PRIMITIVES].planes[id % BATCH_PRIMITIVES];
     let row_parts = planes.map(|p| p.row_part(row as f64));
     let ok = if run_resolvable(&planes, row_parts, first_col as f64, (first_col + n - 1) as f64) {
         stream_sole_row::<false>(sole, row, first_col, &planes, row_parts, dst)
@@ -468,7 +469,7 @@ fn resolve_triangle<const AVX2: bool>(
     weights: &mut Weights,
     run: std::ops::Range<usize>,
 ) {
-    let planes = batches[id as usize / BATCH_TRIANGLES].planes[id as usize % BATCH_TRIANGLES];
+    let planes = batches[id as usize / BATCH_PRIMITIVES].planes[id as usize % BATCH_PRIMITIVES];
     let r = row as f64;
     let row_parts = planes.map(|p| p.row_part(r));
     out.tri_id[run.clone()].fill(id as i32);

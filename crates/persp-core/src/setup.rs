@@ -26,7 +26,7 @@
 //! re-ordered so that its interior has `E >= 0` (one case for the rest of the pipeline); pieces
 //! whose snapped area is zero cover nothing and are dropped.
 
-use crate::binning::BATCH_TRIANGLES;
+use crate::bin_entry::BATCH_PRIMITIVES;
 use crate::clip::{ClipVertex, Clipped, Polygon};
 use crate::edge::Edge;
 use crate::fixed::{first_center_at_or_after, last_center_at_or_before, snap};
@@ -147,7 +147,7 @@ pub struct SetupBatch {
     pub coverage: Vec<CoverageTri>,
     pub clipped: Vec<ClippedPiece>,
     /// The weight planes of the batch's triangles, by index within the batch (`parent %
-    /// BATCH_TRIANGLES`), written for each triangle that has coverage: resolve reads them
+    /// BATCH_PRIMITIVES`), written for each triangle that has coverage: resolve reads them
     /// there instead of computing them again for every triangle it shows.
     pub planes: Vec<[Plane; 3]>,
 }
@@ -234,7 +234,7 @@ impl SetupContext {
         if culled {
             return None;
         }
-        out.planes[parent as usize % BATCH_TRIANGLES] = planes.q;
+        out.planes[parent as usize % BATCH_PRIMITIVES] = planes.q;
         Some(Plane::scaled_sum(&planes.q, corners.map(|c| c[2] as f64)))
     }
 

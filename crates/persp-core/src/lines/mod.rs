@@ -9,8 +9,9 @@
 //! 2. [`setup`]: the planes of `(1 - t) / w` and `t / w` along the parent (paper eq. 12 and 16,
 //!    f64), the depth plane, and the coverage: [`diamond`] (width 1: the diamond-exit rule),
 //!    [`wide`] (rectangles with butt caps), [`points`] (squares).
-//! 3. [`raster`](mod@raster): binning, depth test and resolve, into fresh planes or over an
-//!    existing G-buffer.
+//! 3. [`resolve`](mod@resolve): their kind for the one driver (`pipeline`), which bins, rasters
+//!    and depth-tests them as it does triangles, into fresh planes or over an existing G-buffer,
+//!    and their per-pixel weight rule.
 //!
 //! Every covered pixel gets the same [`Fragments`] planes as a triangle pixel: `tri_id` is the
 //! segment (or point) id, `bary` is `(1 - t, t, 0)` for segments and `(1, 0, 0)` for points,
@@ -42,7 +43,7 @@
 pub mod clip;
 pub mod diamond;
 pub mod points;
-pub mod raster;
+pub mod resolve;
 pub mod setup;
 pub mod wide;
 pub mod wireframe;
@@ -50,19 +51,17 @@ pub mod wireframe;
 pub use clip::{clip_segment, point_visible};
 pub use wireframe::{draw_wireframe, mesh_edges};
 
-use rayon::prelude::*;
-
 use crate::clip::ClipPlanes;
 use crate::error::{Error, Result};
 use crate::fragments::{Fragments, GBufferMut, TriangleData};
 use crate::input::{Resolution, VertexIndex, validate_indices, validate_positions};
 use crate::limits::MAX_PRIMITIVES;
+use crate::pipeline::{self, Over, Target};
 use crate::setup::{ClippedPiece, SetupBatch};
-use crate::threads;
 use crate::viewport::Viewport;
 
-use raster::{Over, Target};
-use setup::{CHUNK, LinePlanes, PrimChunk, PrimContext};
+use resolve::Lines;
+use setup::PrimContext;
 
 /// The widest line and the largest point, in pixels: keeps every corner within the fixed-point
 /// bit budget (`fixed`) next to the guard band.
@@ -258,10 +257,6 @@ struct Drawn {
 }
 
 impl Drawn {
-    fn new(tri: Vec<[u32; 3]>, chunks: &[SetupBatch]) -> Self {
-        Drawn { tri, clipped: chunks.iter().flat_map(|c| c.clipped.iter().copied()).collect() }
-    }
-
     /// The per-primitive data of a buffer of these primitives only.
     fn into_data(self, pos: &[[f32; 4]], res: Resolution) -> TriangleData {
         TriangleData { pos: pos.to_vec(), tri: self.tri, viewport: Viewport::new(res), clipped: self.clipped }
@@ -295,20 +290,6 @@ fn id_offset(existing: usize, count: usize) -> Result<u32> {
     Ok(existing as u32)
 }
 
-/// Sets up primitives `0..n` in parallel chunks, in order: the chunks' coverage and their planes.
-fn setup_all(n: usize, one: impl Fn(usize, &mut PrimChunk) + Sync) -> (Vec<SetupBatch>, Vec<Vec<LinePlanes>>) {
-    (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|chunk| {
-            let mut out = PrimChunk::new(chunk);
-            for i in chunk * CHUNK..((chunk + 1) * CHUNK).min(n) {
-                one(i, &mut out);
-            }
-            (out.setup, out.planes)
-        })
-        .unzip()
-}
-
 fn draw_segments(
     segs: &ClipSegments,
     res: Resolution,
@@ -322,18 +303,16 @@ fn draw_segments(
     out.check(res)?;
     let n = segs.seg.len();
     let ctx = PrimContext::new(res, id_offset(existing, n)?);
-    let pool = threads::pool(threads::thread_count(opts.threads)?)?;
-    Ok(pool.install(|| {
-        let planes = ClipPlanes::new(&ctx.setup.viewport);
-        let (chunks, line_planes) = setup_all(n, |s, out| {
-            let [a, b] = segs.ends(s);
-            if let Some(piece) = clip_segment(&planes, &a, &b) {
-                ctx.segment(s as u32, &piece, opts.width, out);
-            }
-        });
-        raster::draw(&chunks, &line_planes, res.width(), res.height(), out, target, opts.simd);
-        Drawn::new(segs.seg.iter().map(|&[i, j]| [i, j, j]).collect(), &chunks)
-    }))
+    let planes = ClipPlanes::new(&ctx.setup.viewport);
+    let setup_one = |s: usize, chunk: &mut setup::PrimChunk<'_>| {
+        let [a, b] = segs.ends(s);
+        if let Some(piece) = clip_segment(&planes, &a, &b) {
+            ctx.segment(s as u32, &piece, opts.width, chunk);
+        }
+    };
+    let mut clipped = Vec::new();
+    pipeline::draw(&Lines { count: n, target, setup_one }, res, opts.threads, opts.simd, out, |chunks| clipped = clipped_pieces(chunks))?;
+    Ok(Drawn { tri: segs.seg.iter().map(|&[i, j]| [i, j, j]).collect(), clipped })
 }
 
 fn draw_points(
@@ -349,15 +328,18 @@ fn draw_points(
     check_bias(opts.depth_bias)?;
     out.check(res)?;
     let ctx = PrimContext::new(res, id_offset(existing, pos.len())?);
-    let pool = threads::pool(threads::thread_count(opts.threads)?)?;
-    Ok(pool.install(|| {
-        let planes = ClipPlanes::new(&ctx.setup.viewport);
-        let (chunks, point_planes) = setup_all(pos.len(), |i, out| {
-            if point_visible(&planes, &pos[i]) {
-                ctx.point(i as u32, &pos[i], opts.size, out);
-            }
-        });
-        raster::draw(&chunks, &point_planes, res.width(), res.height(), out, target, opts.simd);
-        Drawn::new((0..pos.len() as u32).map(|i| [i; 3]).collect(), &chunks)
-    }))
+    let planes = ClipPlanes::new(&ctx.setup.viewport);
+    let setup_one = |i: usize, chunk: &mut setup::PrimChunk<'_>| {
+        if point_visible(&planes, &pos[i]) {
+            ctx.point(i as u32, &pos[i], opts.size, chunk);
+        }
+    };
+    let mut clipped = Vec::new();
+    pipeline::draw(&Lines { count: pos.len(), target, setup_one }, res, opts.threads, opts.simd, out, |chunks| clipped = clipped_pieces(chunks))?;
+    Ok(Drawn { tri: (0..pos.len() as u32).map(|i| [i; 3]).collect(), clipped })
+}
+
+/// The clipped pieces of all chunks, in primitive order.
+fn clipped_pieces(chunks: &[SetupBatch]) -> Vec<ClippedPiece> {
+    chunks.iter().flat_map(|c| c.clipped.iter().copied()).collect()
 }

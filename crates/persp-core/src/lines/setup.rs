@@ -1,6 +1,6 @@
 //! **Setup** of segments and points: the same [`CoverageTri`] pieces that triangles produce, so
 //! that the core's binning and tile rasterizer (depth test and tie rule included) run unchanged on
-//! them, and per primitive the [`LinePlanes`] that `lines::raster` resolves pixels with.
+//! them, and per primitive the [`LinePlanes`] that `lines::resolve` resolves pixels with.
 //!
 //! ## A segment's planes
 //! For a visible piece from `a` to `b` (continuous pixel coordinates, unsnapped), the screen
@@ -13,13 +13,13 @@
 //!
 //! Past the ends of the piece (`s < 0` or `s > 1`, at the end pixels of width-1 segments) those
 //! planes extrapolate, and `1 / w` can even turn negative when `w` varies a lot along the
-//! piece. [`LinePlanes`] keeps what `lines::raster` needs to give such pixels the values of the
+//! piece. [`LinePlanes`] keeps what `lines::resolve` needs to give such pixels the values of the
 //! nearest end instead: the nearest point *of the segment*.
 //!
 //! ## A point's planes
 //! Constant: `q = (1 / w, 0, 0)` and `z / w`, so the weights are `(1, 0, 0)`.
 
-use crate::binning::BATCH_TRIANGLES;
+use crate::bin_entry::BATCH_PRIMITIVES;
 use crate::clip::ClipVertex;
 use crate::edge::Edge;
 use crate::fixed::snap;
@@ -55,25 +55,20 @@ pub struct LinePlanes {
     pub parent: u32,
 }
 
-/// What setup produced for one chunk of [`CHUNK`] segments or points, in their order: coverage
-/// pieces and clipped pieces in `setup`, and the planes of the primitives that cover pixels.
-/// A piece's `parent` is the id of its planes: `base + index in planes`.
-#[derive(Debug, Default)]
-pub struct PrimChunk {
+/// Where setup puts one chunk of [`CHUNK`] segments or points, in their order: coverage pieces
+/// and clipped pieces in `setup`, and the planes of the primitives that cover pixels. A piece's
+/// `parent` is the id of its planes: `base + index in planes`.
+pub struct PrimChunk<'a> {
     pub base: u32,
-    pub setup: SetupBatch,
-    pub planes: Vec<LinePlanes>,
+    pub setup: &'a mut SetupBatch,
+    pub planes: &'a mut Vec<LinePlanes>,
 }
 
-/// Primitives per chunk, the unit of parallel setup work: at most two pieces each, so a chunk
-/// holds no more pieces than a triangle batch may.
-pub const CHUNK: usize = BATCH_TRIANGLES;
+/// Primitives per chunk: a setup batch of the driver, at most two pieces each, so a chunk holds
+/// no more pieces than a batch may.
+pub const CHUNK: usize = BATCH_PRIMITIVES;
 
-impl PrimChunk {
-    pub fn new(chunk: usize) -> Self {
-        PrimChunk { base: (chunk * CHUNK) as u32, ..Default::default() }
-    }
-
+impl PrimChunk<'_> {
     /// The id the next primitive's planes get.
     fn next_id(&self) -> u32 {
         self.base + self.planes.len() as u32
@@ -101,7 +96,7 @@ impl PrimContext {
     }
 
     /// Sets up the visible `piece` of segment `seg`, `width` pixels wide (1: the diamond rule).
-    pub fn segment(&self, seg: u32, piece: &SegmentPiece, width: f64, out: &mut PrimChunk) {
+    pub fn segment(&self, seg: u32, piece: &SegmentPiece, width: f64, out: &mut PrimChunk<'_>) {
         let [a, b] = &piece.ends;
         let px = |v: &ClipVertex| self.setup.viewport.to_pixel(v.pos[0], v.pos[1], v.pos[3]);
         let (pa, pb) = (px(a), px(b));
@@ -122,9 +117,9 @@ impl PrimContext {
         let depth = Plane::scaled_sum(&piece_q, [a.pos[2], b.pos[2], 0.0]);
         let id = out.next_id();
         let covered = if width == 1.0 {
-            self.push_diamond(pa, pb, depth, id, &mut out.setup)
+            self.push_diamond(pa, pb, depth, id, out.setup)
         } else {
-            wide::push_quad(&self.setup, pa, pb, width, depth, id, &mut out.setup)
+            wide::push_quad(&self.setup, pa, pb, width, depth, id, out.setup)
         };
         let parent = self.id_offset + seg;
         if covered && piece.clipped {
@@ -145,11 +140,11 @@ impl PrimContext {
     }
 
     /// Sets up point `point`, visible (`clip::point_visible`), as a square `size` pixels wide.
-    pub fn point(&self, point: u32, p: &[f32; 4], size: f64, out: &mut PrimChunk) {
+    pub fn point(&self, point: u32, p: &[f32; 4], size: f64, out: &mut PrimChunk<'_>) {
         let [x, y, z, w] = p.map(f64::from);
         let center = self.setup.viewport.to_pixel(x, y, w);
         let depth = Plane { a: 0.0, b: 0.0, k: z / w };
-        if points::push_square(&self.setup, center, size, depth, out.next_id(), &mut out.setup) {
+        if points::push_square(&self.setup, center, size, depth, out.next_id(), out.setup) {
             let end = End { bary: [1.0, 0.0, 0.0], depth: depth.k as f32, w: w as f32 };
             let q = [Plane { a: 0.0, b: 0.0, k: 1.0 / w }, Plane::default()];
             // s == 0 everywhere: a point never takes an end's values.

@@ -18,7 +18,7 @@ use crate::fixed::ONE_PIXEL;
 use crate::fragments::{GBufferMut, TriangleData};
 use crate::input::{ClipMesh, Resolution};
 
-use super::raster::{Over, Target};
+use crate::pipeline::{Over, Target};
 use super::{ClipSegments, LineOptions, draw_segments};
 
 /// Bias (NDC depth) that covers the rounding of stored depths to f32: 16 ulps at depth 1.

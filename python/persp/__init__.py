@@ -17,6 +17,7 @@ The package, by topic (each module's doc has the details):
 
 - ``raster``: ``rasterize`` and its ``Fragments``; ``interpolation``: ``interpolate``;
 - ``texture``: ``Texture``, ``texture``, ``texture_fragments``, ``flip_v``;
+- ``memory``: the recycled memory of the arrays plain calls return;
 - ``lines``: ``rasterize_lines``, ``rasterize_points``, ``draw_wireframe``, ``mesh_edges``;
 - ``mesh``: ``Mesh``, ``Material``; ``camera``: ``Camera``; ``rendering``: ``render``;
   ``files``: ``load_mesh``, ``save``.
@@ -33,6 +34,7 @@ from .camera import Camera
 from .files import PerspWarning, load_mesh, save
 from .interpolation import Interpolated, interpolate
 from .lines import draw_wireframe, mesh_edges, rasterize_lines, rasterize_points
+from .memory import release_buffers, set_buffer_pool_limit
 from .mesh import Material, Mesh
 from .raster import Fragments, rasterize
 from .rendering import SHADES, render
@@ -44,4 +46,5 @@ __all__ = [
     "Camera", "Material", "Mesh", "PerspWarning", "SHADES", "load_mesh", "render", "save",
     "rasterize_lines", "rasterize_points", "draw_wireframe", "mesh_edges",
     "Texture", "texture", "texture_fragments", "flip_v",
+    "set_buffer_pool_limit", "release_buffers",
 ]

@@ -52,6 +52,12 @@ class Fragments:
     @property
     def triangle_count(self) -> int: ...
 
+@final
+class Lent:
+    """The base object of an array whose memory persp lent numpy (returned to the pool on free)."""
+
+def set_buffer_pool_limit(limit: int) -> int: ...
+def release_buffers() -> int: ...
 def rasterize(
     pos: npt.NDArray[np.float32],
     tri: npt.NDArray[np.integer[Any]],

@@ -10,7 +10,7 @@ use numpy::{PyArray2, PyArray3, PyArrayMethods};
 use persp_core::{FragmentsRef, GBufferMut, Resolution, TriangleData};
 use pyo3::prelude::*;
 
-use crate::convert::to_numpy;
+use crate::pool::lend;
 use crate::errors::{self, to_py};
 
 /// The per-pixel output of `rasterize`: numpy arrays `tri_id`, `bary`, `depth`, `w`.
@@ -79,16 +79,27 @@ pub fn new_or_over<'py>(
 }
 
 impl Fragments {
-    /// Moves core fragments into numpy arrays (no copy).
+    /// Moves core fragments into numpy arrays (no copy), lent from the output pool (`pool`).
     fn from_core(py: Python<'_>, frags: persp_core::Fragments) -> PyResult<Self> {
-        let (h, w) = (frags.res.height(), frags.res.width());
+        let planes = (frags.tri_id, frags.bary.into_flattened(), frags.depth, frags.w);
+        Fragments::from_planes(py, frags.res, planes, frags.triangles)
+    }
+
+    /// A `Fragments` of planes `(tri_id, bary flat, depth, w)`, lent to numpy from the pool.
+    pub fn from_planes(
+        py: Python<'_>,
+        res: Resolution,
+        (tri_id, bary, depth, w): (Vec<i32>, Vec<f32>, Vec<f32>, Vec<f32>),
+        triangles: TriangleData,
+    ) -> PyResult<Self> {
+        let (h, wd) = (res.height(), res.width());
         Ok(Fragments {
-            res: frags.res,
-            tri_id: to_numpy(py, (h, w), frags.tri_id)?.unbind(),
-            bary: to_numpy(py, (h, w, 3), frags.bary.into_flattened())?.unbind(),
-            depth: to_numpy(py, (h, w), frags.depth)?.unbind(),
-            w: to_numpy(py, (h, w), frags.w)?.unbind(),
-            triangles: frags.triangles,
+            res,
+            tri_id: lend(py, (h, wd), tri_id)?.unbind(),
+            bary: lend(py, (h, wd, 3), bary)?.unbind(),
+            depth: lend(py, (h, wd), depth)?.unbind(),
+            w: lend(py, (h, wd), w)?.unbind(),
+            triangles,
         })
     }
 

@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 use crate::convert::{Indices, to_numpy, with_index_rows};
 use crate::errors::{self, to_py};
 use crate::fragments::Fragments;
+use crate::pool::{self, lend};
 
 /// `(H, W, C)` values, into `out` when given; with `derivatives`, the tuple
 /// `(values, d_dx, d_dy)` (never into `out`: `python/persp/interpolation.py` copies).
@@ -39,8 +40,9 @@ pub fn interpolate<'py>(
     })
 }
 
-/// A fresh output: calloc'd by the core (ordinary stores suit fresh pages), moved into numpy
-/// without a copy; an impossible size is a `MemoryError`, not an abort.
+/// A new output, lent to numpy from the output pool (`pool`): a recycled buffer written with the
+/// streaming stores reused memory suits, else one calloc'd by the core (ordinary stores suit
+/// fresh pages; an impossible size is a `MemoryError`, not an abort).
 fn fresh<'py>(
     py: Python<'py>,
     view: FragmentsRef,
@@ -49,10 +51,15 @@ fn fresh<'py>(
     mode: InterpMode,
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let values = with_index_rows!(tri, "tri", 3, |t| py
-        .detach(|| persp_core::interpolate(view, t, attr, mode, threads)))
-    .map_err(to_py)?;
-    Ok(to_numpy(py, (view.res.height(), view.res.width(), attr.channels), values)?.into_any())
+    let values = match pool::take::<f32>(view.res.pixels() * attr.channels) {
+        Some(mut values) => {
+            with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_into(view, t, attr, mode, threads, &mut values)))
+                .map_err(to_py)?;
+            values
+        }
+        None => with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))).map_err(to_py)?,
+    };
+    Ok(lend(py, (view.res.height(), view.res.width(), attr.channels), values)?.into_any())
 }
 
 /// Every value of `out` written, with the streaming stores a reused buffer suits.

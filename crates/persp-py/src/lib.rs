@@ -12,8 +12,8 @@
 //! | [`io`] | `persp_io`: loading, meshes, rendering, saving |
 //! | [`tools`] | the command line and the benchmark's write floor |
 //!
-//! Shared by them: [`convert`] (numpy arrays in and out, the index-dtype dispatch) and [`errors`]
-//! (every Python exception).
+//! Shared by them: [`convert`] (numpy arrays in and out, the index-dtype dispatch), [`errors`]
+//! (every Python exception) and [`pool`] (the recycled memory of the planes plain calls return).
 
 mod camera;
 mod convert;
@@ -23,6 +23,7 @@ mod interpolate;
 mod io;
 mod lines;
 mod pipeline;
+mod pool;
 mod texture;
 mod tools;
 

@@ -2,12 +2,13 @@
 //! into `out=`.
 
 use numpy::PyReadonlyArray2;
-use persp_core::{ClipMesh, CullMode, RasterOptions};
+use persp_core::{ClipMesh, CullMode, GBufferMut, RasterOptions, TriangleData};
 use pyo3::prelude::*;
 
 use crate::convert::{Indices, rows, with_index_rows};
 use crate::errors::to_py;
 use crate::fragments::{Fragments, new_or_over, resolution};
+use crate::pool;
 
 #[pyfunction]
 #[pyo3(signature = (pos, tri, height, width, cull, threads, simd, out))]
@@ -31,17 +32,41 @@ pub fn rasterize<'py>(
     };
     let pos = rows::<f32, 4>(&pos, "pos")?;
     let mesh = with_index_rows!(&tri, "tri", 3, |t| ClipMesh::new(pos, t)).map_err(to_py)?;
-    new_or_over(
-        py,
-        res,
-        out.map(|o| ("out", o)),
-        || persp_core::rasterize(&mesh, res, &opts),
-        |gbuf, triangles| persp_core::rasterize_into(&mesh, res, &opts, gbuf, triangles),
-    )
+    let into = |gbuf: GBufferMut<'_>, triangles: &mut TriangleData| persp_core::rasterize_into(&mesh, res, &opts, gbuf, triangles);
+    if out.is_none() {
+        if let Some(mut planes) = pool::take_gbuffer(res.pixels()) {
+            // Recycled memory, already faulted in: rendered into as `out=` is.
+            let mut triangles = TriangleData::empty(res);
+            let gbuf = GBufferMut {
+                tri_id: &mut planes.0,
+                bary: bytemuck::cast_slice_mut(&mut planes.1),
+                depth: &mut planes.2,
+                w: &mut planes.3,
+            };
+            py.detach(|| into(gbuf, &mut triangles)).map_err(to_py)?;
+            return Py::new(py, Fragments::from_planes(py, res, planes, triangles)?);
+        }
+    }
+    new_or_over(py, res, out.map(|o| ("out", o)), || persp_core::rasterize(&mesh, res, &opts), into)
+}
+
+/// Sets the output pool's limit in bytes (`pool`); returns the previous one.
+#[pyfunction]
+pub fn set_buffer_pool_limit(limit: usize) -> usize {
+    pool::set_limit(limit)
+}
+
+/// Frees the output pool's buffers; returns the bytes released.
+#[pyfunction]
+pub fn release_buffers() -> usize {
+    pool::release()
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Fragments>()?;
     m.add_function(wrap_pyfunction!(rasterize, m)?)?;
+    m.add_class::<pool::Lent>()?;
+    m.add_function(wrap_pyfunction!(set_buffer_pool_limit, m)?)?;
+    m.add_function(wrap_pyfunction!(release_buffers, m)?)?;
     Ok(())
 }

@@ -1,0 +1,94 @@
+"""The recycled output memory of plain calls (persp.memory): a buffer returns to the pool only
+when numpy frees every array and view of it, is never reused while referenced, and a recycled
+buffer gives the same bytes as fresh memory."""
+
+import gc
+
+import numpy as np
+import pytest
+
+import persp
+
+H, W = 48, 80
+GBUFFER_BYTES = H * W * 24
+
+
+def scene(seed):
+    rng = np.random.default_rng(seed)
+    pos = np.concatenate([rng.uniform(-1.2, 1.2, (300, 2)), rng.uniform(-0.9, 0.9, (300, 1)), rng.uniform(0.5, 2, (300, 1))], 1)
+    pos[:, :2] *= pos[:, 3:]
+    return pos.astype(np.float32), rng.integers(0, 300, (200, 3), dtype=np.int32)
+
+
+@pytest.fixture(autouse=True)
+def empty_pool():
+    persp.release_buffers()
+    old = persp.set_buffer_pool_limit(persp.memory.DEFAULT_LIMIT)
+    yield
+    persp.set_buffer_pool_limit(old)
+    persp.release_buffers()
+
+
+def test_freed_planes_go_to_the_pool_and_come_back():
+    pos, tri = scene(1)
+    frags = persp.rasterize(pos, tri, (H, W))
+    addresses = {a.ctypes.data for a in (frags.tri_id, frags.bary, frags.depth, frags.w)}
+    del frags
+    gc.collect()
+    again = persp.rasterize(pos, tri, (H, W))
+    assert {a.ctypes.data for a in (again.tri_id, again.bary, again.depth, again.w)} == addresses
+    del again
+    assert persp.release_buffers() == GBUFFER_BYTES
+    assert persp.release_buffers() == 0
+
+
+def test_a_referenced_buffer_is_never_reused():
+    pos, tri = scene(2)
+    frags = persp.rasterize(pos, tri, (H, W))
+    kept = {"slice": frags.bary[::2, 1:], "view": frags.tri_id.view(np.uint32), "array": frags.depth}
+    copies = {k: v.copy() for k, v in kept.items()}
+    del frags
+    gc.collect()
+    # Only w was freed: the other planes are held by the slice, the view and the array.
+    assert persp.release_buffers() == H * W * 4
+    other_pos, other_tri = scene(3)
+    for _ in range(3):
+        persp.rasterize(other_pos, other_tri, (H, W))
+        persp.interpolate(np.ones((300, 3), np.float32), persp.rasterize(other_pos, other_tri, (H, W)), other_tri)
+    for k in kept:
+        assert np.array_equal(kept[k], copies[k]), k
+
+
+def test_recycled_memory_gives_the_bytes_of_fresh_memory():
+    pos, tri = scene(4)
+    attr = np.random.default_rng(5).uniform(-1, 1, (300, 3)).astype(np.float32)
+    persp.set_buffer_pool_limit(0)
+    fresh = persp.rasterize(pos, tri, (H, W))
+    fresh_values = persp.interpolate(attr, fresh, tri)
+    persp.set_buffer_pool_limit(persp.memory.DEFAULT_LIMIT)
+    for seed in (6, 7):  # fill the pool with buffers holding other pictures
+        other_pos, other_tri = scene(seed)
+        persp.interpolate(attr, persp.rasterize(other_pos, other_tri, (H, W)), other_tri)
+    gc.collect()
+    # The pool now holds one G-buffer and one (H, W, 3) output: both calls take from it.
+    recycled = persp.rasterize(pos, tri, (H, W))
+    values = persp.interpolate(attr, recycled, tri)
+    assert persp.release_buffers() == 0
+    for plane in ("tri_id", "bary", "depth", "w"):
+        assert getattr(recycled, plane).tobytes() == getattr(fresh, plane).tobytes(), plane
+    assert values.tobytes() == fresh_values.tobytes()
+
+
+def test_the_limit_bounds_the_pool():
+    pos, tri = scene(8)
+    persp.set_buffer_pool_limit(GBUFFER_BYTES // 2)
+    for _ in range(3):
+        persp.rasterize(pos, tri, (H, W))
+    assert persp.release_buffers() <= GBUFFER_BYTES // 2
+    persp.set_buffer_pool_limit(0)
+    persp.rasterize(pos, tri, (H, W))
+    assert persp.release_buffers() == 0
+    with pytest.raises(ValueError, match="limit"):
+        persp.set_buffer_pool_limit(-1)
+    with pytest.raises(TypeError, match="limit"):
+        persp.set_buffer_pool_limit(1.5)

@@ -18,6 +18,7 @@ The package, by topic (each module's doc has the details):
 - ``raster``: ``rasterize`` and its ``Fragments``; ``interpolation``: ``interpolate``;
 - ``texture``: ``Texture``, ``texture``, ``texture_fragments``, ``flip_v``;
 - ``memory``: the recycled memory of the arrays plain calls return;
+- ``gradients``: ``rasterize_backward``, ``interpolate_backward`` (docs/gradients.md);
 - ``lines``: ``rasterize_lines``, ``rasterize_points``, ``draw_wireframe``, ``mesh_edges``;
 - ``mesh``: ``Mesh``, ``Material``; ``camera``: ``Camera``; ``rendering``: ``render``;
   ``files``: ``load_mesh``, ``save``.
@@ -32,6 +33,7 @@ from __future__ import annotations
 from ._persp import __version__
 from .camera import Camera
 from .files import PerspWarning, load_mesh, save
+from .gradients import InterpolateGrads, interpolate_backward, rasterize_backward
 from .interpolation import Interpolated, interpolate
 from .lines import draw_wireframe, mesh_edges, rasterize_lines, rasterize_points
 from .memory import release_buffers, set_buffer_pool_limit
@@ -47,4 +49,5 @@ __all__ = [
     "rasterize_lines", "rasterize_points", "draw_wireframe", "mesh_edges",
     "Texture", "texture", "texture_fragments", "flip_v",
     "set_buffer_pool_limit", "release_buffers",
+    "rasterize_backward", "interpolate_backward", "InterpolateGrads",
 ]

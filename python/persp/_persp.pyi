@@ -84,6 +84,30 @@ def interpolate(
     derivatives: bool,
 ) -> Any: ...
 
+# --- gradients (wrapped by persp/gradients.py) ---
+
+def rasterize_backward(
+    frags: Fragments,
+    pos: npt.NDArray[np.float32],
+    tri: npt.NDArray[np.integer[Any]],
+    grad_bary: Optional[npt.NDArray[np.floating[Any]]],
+    grad_depth: Optional[npt.NDArray[np.floating[Any]]],
+    grad_w: Optional[npt.NDArray[np.floating[Any]]],
+    grad_dbary_dx: Optional[npt.NDArray[np.floating[Any]]],
+    grad_dbary_dy: Optional[npt.NDArray[np.floating[Any]]],
+    threads: Optional[int],
+) -> npt.NDArray[np.float64]: ...
+def interpolate_backward(
+    grad_out: npt.NDArray[np.floating[Any]],
+    frags: Fragments,
+    attr: npt.NDArray[np.floating[Any]],
+    tri: npt.NDArray[np.integer[Any]],
+    mode: str,
+    grad_d_dx: Optional[npt.NDArray[np.floating[Any]]],
+    grad_d_dy: Optional[npt.NDArray[np.floating[Any]]],
+    threads: Optional[int],
+) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], Optional[npt.NDArray[np.float64]], Optional[npt.NDArray[np.float64]]]: ...
+
 # --- lines and points (wrapped by persp/lines.py) ---
 
 def rasterize_lines(

@@ -42,6 +42,10 @@ pub enum Error {
     /// Any other argument whose value is unusable (an unknown mode name, say).
     #[error("{arg}: {msg}")]
     Argument { arg: &'static str, msg: String },
+    /// A valid request that persp does not implement (yet), such as the gradient of affine
+    /// interpolation over a clipped triangle.
+    #[error("{arg}: {msg}")]
+    Unsupported { arg: &'static str, msg: String },
 }
 
 fn plural(noun: &str) -> String {
@@ -60,6 +64,8 @@ pub enum ErrorKind {
     Index,
     /// An output too large to allocate (Python `MemoryError`).
     Memory,
+    /// Not implemented for these inputs (Python `NotImplementedError`).
+    Unsupported,
 }
 
 impl Error {
@@ -68,6 +74,7 @@ impl Error {
         match self {
             Error::IndexOutOfRange { .. } => ErrorKind::Index,
             Error::OutOfMemory { .. } => ErrorKind::Memory,
+            Error::Unsupported { .. } => ErrorKind::Unsupported,
             _ => ErrorKind::Value,
         }
     }

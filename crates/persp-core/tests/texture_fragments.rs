@@ -96,6 +96,7 @@ fn bad_arguments_are_named() {
         | Error::NonFinite { arg, .. }
         | Error::IndexOutOfRange { arg, .. }
         | Error::Argument { arg, .. }
+        | Error::Unsupported { arg, .. }
         | Error::Limit { arg, .. }
         | Error::OutOfMemory { arg, .. } => arg,
     };

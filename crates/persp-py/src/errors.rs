@@ -7,7 +7,7 @@ use std::fmt::Display;
 use persp_core::{Error, ErrorKind};
 use persp_io::IoError;
 use pyo3::PyErr;
-use pyo3::exceptions::{PyFileNotFoundError, PyIndexError, PyMemoryError, PyOSError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyIndexError, PyMemoryError, PyNotImplementedError, PyOSError, PyTypeError, PyValueError};
 
 /// A core error as the Python exception its kind calls for.
 pub fn to_py(err: Error) -> PyErr {
@@ -19,6 +19,7 @@ fn of_kind(kind: ErrorKind, msg: String) -> PyErr {
         ErrorKind::Index => PyIndexError::new_err(msg),
         ErrorKind::Value => PyValueError::new_err(msg),
         ErrorKind::Memory => PyMemoryError::new_err(msg),
+        ErrorKind::Unsupported => PyNotImplementedError::new_err(msg),
     }
 }
 

@@ -7,6 +7,7 @@
 //! | [`pipeline`] | `persp_core::pipeline`: `rasterize` |
 //! | [`interpolate`] | `persp_core::interpolate` and `derivatives` |
 //! | [`texture`] | `persp_core::texture` |
+//! | [`grad`] | `persp_core::grad`: `rasterize_backward`, `interpolate_backward` |
 //! | [`lines`] | `persp_core::lines` |
 //! | [`camera`] | the camera model |
 //! | [`io`] | `persp_io`: loading, meshes, rendering, saving |
@@ -19,6 +20,7 @@ mod camera;
 mod convert;
 mod errors;
 mod fragments;
+mod grad;
 mod interpolate;
 mod io;
 mod lines;
@@ -37,6 +39,7 @@ fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     interpolate::register(m)?;
     lines::register(m)?;
     texture::register(m)?;
+    grad::register(m)?;
     io::register(m)?;
     tools::register(m)?;
     Ok(())

@@ -18,6 +18,8 @@ __all__ = [
     "release_buffers",
     "rasterize",
     "interpolate",
+    "rasterize_backward",
+    "interpolate_backward",
     "rasterize_lines",
     "rasterize_points",
     "draw_wireframe",

@@ -5,13 +5,22 @@ each one), computed and accumulated in float64 in an order fixed by the data alo
 the same bits for every ``threads``. Inputs may be float32 or float64: if any float input of a call
 (``pos``, ``attr`` or an upstream gradient) is float64, the outputs are float64, else float32.
 
-A pipeline ``rasterize -> interpolate -> loss`` is differentiated in reverse::
+A pipeline ``rasterize -> interpolate -> loss`` is differentiated in reverse:
 
-    frags = persp.rasterize(pos, tri, (H, W))
-    color = persp.interpolate(col, frags, tri)
-    g_color = dloss_dcolor(color)                                   # (H, W, C)
-    g = persp.interpolate_backward(g_color, frags, col, tri)
-    g_pos = persp.rasterize_backward(frags, pos, tri, grad_bary=g.grad_bary)
+>>> import numpy as np, persp
+>>> pos = np.array([[-1, -1, 0, 1], [1, -1, 0, 2], [0, 1, 0, 1.5]], np.float32)
+>>> tri = np.array([[0, 1, 2]])
+>>> col = np.eye(3)
+>>> frags = persp.rasterize(pos, tri, (16, 16))
+>>> color = persp.interpolate(col, frags, tri)
+>>> g = persp.interpolate_backward(np.ones_like(color), frags, col, tri)   # loss = color.sum()
+>>> g_pos = persp.rasterize_backward(frags, pos, tri, grad_bary=g.grad_bary)
+>>> g_pos.shape, g_pos.dtype
+((3, 4), dtype('float64'))
+>>> bool(np.abs(g_pos).max() < 1e-9)   # the weights sum to 1: moving corners keeps the sum
+True
+>>> bool(np.isclose(g.grad_attr.sum(), 3 * (frags.tri_id == 0).sum()))   # each pixel: sum b = 1, 3 channels
+True
 
 Non-finite upstream gradients propagate: a NaN or inf at a covered pixel reaches that pixel's
 triangle's vertices (and attributes); at an empty pixel it is ignored, as every value there is.

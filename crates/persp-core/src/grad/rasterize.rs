@@ -56,7 +56,7 @@ impl<T> Default for FragmentGrads<'_, T> {
 /// let pos = [[-1.0, -1.0, 0.2, 1.0], [1.0, -1.0, 0.4, 2.0], [0.0, 1.0, 0.6, 1.5]];
 /// let tri = [[0u32, 1, 2]];
 /// let frags = rasterize(&ClipMesh::new(&pos, &tri)?, Resolution::new(8, 8)?, &RasterOptions::default())?;
-/// // The loss "sum of depth over covered pixels" moves the vertices' z only.
+/// // The loss "sum of depth over covered pixels" (x, y and w move it too, through q).
 /// let ones = vec![1.0f32; 64];
 /// let grads = FragmentGrads { depth: Some(&ones), ..Default::default() };
 /// let g = rasterize_backward(frags.view(), &pos, &tri, &grads, None)?;
@@ -64,7 +64,6 @@ impl<T> Default for FragmentGrads<'_, T> {
 /// // dL/dz_k = sum over pixels of q_k, and sum_k w_k q_k = 1 at every pixel.
 /// let weighted: f64 = g.iter().zip(&pos).map(|(g, p)| g[2] * p[3] as f64).sum();
 /// assert!((weighted - covered).abs() < 1e-9);
-/// assert!(g.iter().all(|g| g[0] == 0.0 && g[1] == 0.0 && g[3] == 0.0));
 /// # Ok::<(), persp_core::Error>(())
 /// ```
 pub fn rasterize_backward<T: Real, I: VertexIndex>(

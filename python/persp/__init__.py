@@ -16,7 +16,8 @@ True
 The package, by topic (each module's doc has the details):
 
 - ``raster``: ``rasterize`` and its ``Fragments``; ``interpolation``: ``interpolate``;
-- ``texture``: ``Texture``, ``texture``, ``texture_fragments``, ``flip_v``;
+- ``texture``: ``Texture``, ``texture``, ``texture_fragments``, ``flip_v``; ``texture_grad``:
+  ``texture_backward`` (its gradients);
 - ``memory``: the recycled memory of the arrays plain calls return;
 - ``gradients``: ``rasterize_backward``, ``interpolate_backward`` (docs/gradients.md);
 - ``lines``: ``rasterize_lines``, ``rasterize_points``, ``draw_wireframe``, ``mesh_edges``;
@@ -41,6 +42,7 @@ from .mesh import Material, Mesh
 from .raster import Fragments, rasterize
 from .rendering import SHADES, render
 from .texture import Texture, flip_v, texture, texture_fragments
+from .texture_grad import TextureGradients, texture_backward
 
 __all__ = [
     "__version__",
@@ -48,6 +50,7 @@ __all__ = [
     "Camera", "Material", "Mesh", "PerspWarning", "SHADES", "load_mesh", "render", "save",
     "rasterize_lines", "rasterize_points", "draw_wireframe", "mesh_edges",
     "Texture", "texture", "texture_fragments", "flip_v",
+    "TextureGradients", "texture_backward",
     "set_buffer_pool_limit", "release_buffers",
     "rasterize_backward", "interpolate_backward", "InterpolateGrads",
 ]

@@ -289,3 +289,24 @@ def save(path: str, arrays: Dict[str, npt.NDArray[Any]], several: bool) -> None:
 
 def cli_main(argv: List[str]) -> int: ...
 def stream_fill(buf: npt.NDArray[np.uint8], value: int, threads: int) -> None: ...
+
+# --- texture gradients (wrapped by persp/texture_grad.py) ---
+
+def texture_backward(
+    grad_out: npt.NDArray[np.float64],
+    tex: Texture,
+    uv: npt.NDArray[np.float64],
+    d_dx: Optional[npt.NDArray[np.float64]],
+    d_dy: Optional[npt.NDArray[np.float64]],
+    filter: str,
+    wrap_u: str,
+    wrap_v: str,
+    border: Tuple[float, float, float, float],
+    max_anisotropy: int,
+    threads: Optional[int],
+) -> Tuple[
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    Optional[npt.NDArray[np.float64]],
+    Optional[npt.NDArray[np.float64]],
+]: ...

@@ -58,7 +58,7 @@ pub use error::{Error, ErrorKind, Result};
 pub use fragments::{TriangleData, Fragments, FragmentsRef, GBufferMut};
 /// The vector types of [`camera`]'s API.
 pub use glam;
-pub use grad::{FragmentGrads, InterpolateGrads, InterpolatedGrads, interpolate_backward, rasterize_backward};
+pub use grad::{FragmentGrads, InterpolateGrads, InterpolatedGrads, TextureGradients, interpolate_backward, rasterize_backward, texture_backward};
 pub use input::{ClipMesh, CullMode, Resolution, VertexIndex};
 pub use interpolate::{Attributes, InterpMode, interpolate, interpolate_into};
 pub use lines::{ClipSegments, LineOptions, PointOptions, draw_wireframe, mesh_edges, rasterize_lines, rasterize_lines_over, rasterize_points, rasterize_points_over};

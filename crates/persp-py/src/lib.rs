@@ -7,6 +7,7 @@
 //! | [`pipeline`] | `persp_core::pipeline`: `rasterize` |
 //! | [`interpolate`] | `persp_core::interpolate` and `derivatives` |
 //! | [`texture`] | `persp_core::texture` |
+//! | [`texture_grad`] | `persp_core::grad::texture`: `texture_backward` |
 //! | [`grad`] | `persp_core::grad`: `rasterize_backward`, `interpolate_backward` |
 //! | [`lines`] | `persp_core::lines` |
 //! | [`camera`] | the camera model |
@@ -27,6 +28,7 @@ mod lines;
 mod pipeline;
 mod pool;
 mod texture;
+mod texture_grad;
 mod tools;
 
 use pyo3::prelude::*;
@@ -39,6 +41,7 @@ fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     interpolate::register(m)?;
     lines::register(m)?;
     texture::register(m)?;
+    texture_grad::register(m)?;
     grad::register(m)?;
     io::register(m)?;
     tools::register(m)?;

@@ -12,7 +12,7 @@ use crate::fragments::Fragments;
 /// A texture with its mip chain (linear f32 texels), built once and sampled many times.
 #[pyclass(frozen, name = "Texture", module = "persp._persp")]
 pub struct Texture {
-    inner: persp_core::Texture,
+    pub(crate) inner: persp_core::Texture,
 }
 
 /// Either image dtype the Python layer hands over, `(H, W, C)`.
@@ -94,7 +94,7 @@ impl Texture {
 }
 
 /// The sampler named by the Python arguments.
-fn sampler(filter: &str, wrap_u: &str, wrap_v: &str, border: [f32; 4], max_anisotropy: u32) -> PyResult<Sampler> {
+pub(crate) fn sampler(filter: &str, wrap_u: &str, wrap_v: &str, border: [f32; 4], max_anisotropy: u32) -> PyResult<Sampler> {
     Ok(Sampler {
         filter: filter.parse::<Filter>().map_err(to_py)?,
         wrap: [wrap_u.parse::<Wrap>().map_err(to_py)?, wrap_v.parse::<Wrap>().map_err(to_py)?],

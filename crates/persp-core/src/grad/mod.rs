@@ -9,6 +9,9 @@
 //! - [`interpolate_backward`](fn@interpolate::interpolate_backward): upstream gradients of the
 //!   interpolated values (and of their derivatives) to the attributes and to the barycentrics
 //!   (and their derivatives), which `rasterize_backward` takes.
+//! - [`texture_backward`](fn@texture::texture_backward): upstream gradients of sampled texture
+//!   values to the base level's texels (through the mip chain), the coordinates and their
+//!   derivatives.
 //!
 //! Scatters to triangles and vertices go through [`accumulate`]: fixed work units and a fixed
 //! merge order, so gradients are the same bits for every thread count. Inputs may be `f32` or
@@ -17,9 +20,11 @@
 pub mod accumulate;
 pub mod interpolate;
 pub mod rasterize;
+pub mod texture;
 
 pub use interpolate::{InterpolateGrads, InterpolatedGrads, interpolate_backward};
 pub use rasterize::{FragmentGrads, rasterize_backward};
+pub use texture::{TextureGradients, texture_backward};
 
 use crate::error::{Error, Result};
 use crate::fragments::FragmentsRef;

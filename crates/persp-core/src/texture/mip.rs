@@ -35,8 +35,8 @@ pub fn build_chain(base: Level, channels: usize) -> Vec<Level> {
 }
 
 /// For each of `m` new texels along a side of `n`, the source texels it covers and their weights
-/// (summing to 1).
-fn footprints(n: usize, m: usize) -> Vec<Vec<(usize, f32)>> {
+/// (summing to 1). Also read by the gradient's transpose of this filter (`grad::texture`).
+pub(crate) fn footprints(n: usize, m: usize) -> Vec<Vec<(usize, f32)>> {
     let scale = n as f64 / m as f64;
     (0..m)
         .map(|j| {

@@ -76,6 +76,20 @@ pub struct Level {
 pub struct Texture {
     channels: usize,
     levels: Vec<Level>,
+    origin: Origin,
+}
+
+/// Where a texture's texels came from, which decides whether gradients can flow to them
+/// ([`crate::grad::texture`]): only a float base with a chain built from it is a linear function
+/// of texels a caller owns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Origin {
+    /// 8-bit values decoded on load ([`Texture::from_u8`]).
+    Decoded8,
+    /// Linear floats, the chain built from the base ([`Texture::from_f32`]).
+    Float,
+    /// A chain given level by level ([`Texture::from_levels`]).
+    Levels,
 }
 
 /// Checks a texture's size and channel count against the limits.
@@ -115,14 +129,14 @@ impl Texture {
                 })
             })
             .collect();
-        Ok(Self::with_chain(Level { width, height, data: linear }, channels))
+        Ok(Self::with_chain(Level { width, height, data: linear }, channels, Origin::Decoded8))
     }
 
     /// A linear float image, `height` rows of `width` texels of `channels` values, row 0 on top.
     pub fn from_f32(data: &[f32], width: usize, height: usize, channels: usize) -> Result<Self> {
         check_size("image", width, height, channels, data.len())?;
         check_finite("image", data, channels)?;
-        Ok(Self::with_chain(Level { width, height, data: data.to_vec() }, channels))
+        Ok(Self::with_chain(Level { width, height, data: data.to_vec() }, channels, Origin::Float))
     }
 
     /// A texture with a mip chain given level by level (OpenGL allows uploading each level),
@@ -161,11 +175,11 @@ impl Texture {
             }
             check_finite("levels", &level.data, channels)?;
         }
-        Ok(Texture { channels, levels })
+        Ok(Texture { channels, levels, origin: Origin::Levels })
     }
 
-    fn with_chain(base: Level, channels: usize) -> Self {
-        Texture { channels, levels: mip::build_chain(base, channels) }
+    fn with_chain(base: Level, channels: usize, origin: Origin) -> Self {
+        Texture { channels, levels: mip::build_chain(base, channels), origin }
     }
 
     pub fn width(&self) -> usize {
@@ -183,6 +197,11 @@ impl Texture {
     /// The mip chain, level 0 (full size) first.
     pub fn levels(&self) -> &[Level] {
         &self.levels
+    }
+
+    /// How the texels were given.
+    pub fn origin(&self) -> Origin {
+        self.origin
     }
 }
 

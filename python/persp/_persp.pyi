@@ -27,6 +27,7 @@ __all__ = [
     "Texture",
     "texture",
     "texture_fragments",
+    "texture_backward",
     "Mesh",
     "RenderOptions",
     "load_mesh",

@@ -76,9 +76,9 @@ pub fn perspective_gradients(planes: &WeightPlanes, row: usize, col: usize) -> W
 /// The perspective-correct derivatives of a two-channel attribute whose corner values are
 /// `(a[k], b[k])`, at the pixels `cols` of row `row`: `dx[i] = [da/dx, db/dx]` and `dy[i] =
 /// [da/dy, db/dy]` of pixel `cols.start + i`, as [`perspective_gradients`] then
-/// [`WeightGradients::apply`] give them. A loop of its own over one triangle's pixels: S4's
-/// texturing measured 10-15% faster so than with the derivatives computed pixel by pixel in the
-/// loop that blends the coordinates.
+/// [`WeightGradients::apply`] give them. A loop of its own over one triangle's pixels, apart
+/// from the loop that blends the coordinates: alone, its iterations are independent and
+/// overlap, where inside that loop they would lengthen each pixel's chain of dependent work.
 #[inline(always)]
 pub(crate) fn perspective_pair_gradients(
     planes: &WeightPlanes,

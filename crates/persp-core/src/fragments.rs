@@ -156,6 +156,50 @@ impl<'a> GBufferMut<'a> {
     }
 }
 
+/// One image row of the G-buffer (or a span of it), as slices of the output planes.
+pub struct GBufferRow<'a> {
+    pub tri_id: &'a mut [i32],
+    pub bary: &'a mut [[f32; 3]],
+    pub depth: &'a mut [f32],
+    pub w: &'a mut [f32],
+}
+
+impl<'a> GBufferRow<'a> {
+    /// The rows of `band`, a band of output planes `width` wide, top to bottom.
+    pub fn rows_of(band: GBufferMut<'a>, width: usize) -> impl Iterator<Item = GBufferRow<'a>> {
+        let GBufferMut { tri_id, bary, depth, w } = band;
+        tri_id
+            .chunks_mut(width)
+            .zip(bary.chunks_mut(width))
+            .zip(depth.chunks_mut(width))
+            .zip(w.chunks_mut(width))
+            .map(|(((tri_id, bary), depth), w)| GBufferRow { tri_id, bary, depth, w })
+    }
+
+    /// Columns `cols` of the row.
+    pub fn span(&mut self, cols: std::ops::Range<usize>) -> GBufferRow<'_> {
+        GBufferRow { tri_id: self.tri_id, bary: self.bary, depth: self.depth, w: self.w }.into_span(cols)
+    }
+
+    /// Columns `cols` of the row, keeping its borrow.
+    pub fn into_span(self, cols: std::ops::Range<usize>) -> GBufferRow<'a> {
+        GBufferRow { tri_id: &mut self.tri_id[cols.clone()], bary: &mut self.bary[cols.clone()], depth: &mut self.depth[cols.clone()], w: &mut self.w[cols] }
+    }
+
+    /// The four planes as bytes, in the order `tri_id`, `bary`, `depth`, `w`.
+    pub fn into_bytes(self) -> [&'a mut [u8]; 4] {
+        use bytemuck::cast_slice_mut;
+        [cast_slice_mut(self.tri_id), cast_slice_mut(self.bary), cast_slice_mut(self.depth), cast_slice_mut(self.w)]
+    }
+
+    /// Columns `cols.0..=cols.1` of row `local_row` of `band`, a band of output planes `width`
+    /// wide (the slices a worker owns).
+    pub fn in_band(band: &'a mut GBufferMut<'_>, width: usize, local_row: usize, cols: (i64, i64)) -> Self {
+        let span = local_row * width + cols.0 as usize..local_row * width + cols.1 as usize + 1;
+        GBufferRow { tri_id: band.tri_id, bary: band.bary, depth: band.depth, w: band.w }.into_span(span)
+    }
+}
+
 /// Read-only view of fragments, for `interpolate` (the planes may live in host-language arrays).
 #[derive(Clone, Copy)]
 pub struct FragmentsRef<'a> {
@@ -258,9 +302,10 @@ impl<T: Copy + PartialEq> Iterator for IdRuns<'_, T> {
 
 /// How many ids at the start of `ids` equal `t`: eight at a time, each eight compared at once
 /// into a bit mask of the ids that differ (one vector compare), whose lowest set bit ends the
-/// run. Runs are long on large triangles, where a one-by-one scan cost S4's texturing 6% of its
-/// time; and the run's end is found in one branch, where short runs (resolve's tile rows on S3)
-/// would pay a misprediction for every extra loop that ends on it.
+/// run. Runs are long on large triangles, where a one-by-one scan costs a texturing pass a
+/// noticeable share of its time; and the run's end is found in one branch, where short runs
+/// (resolve's tile rows on dense meshes) would pay a misprediction for every extra loop that
+/// ends on it.
 #[inline(always)]
 fn run_length<T: Copy + PartialEq>(ids: &[T], t: T) -> usize {
     let mut chunks = ids.chunks_exact(8);

@@ -20,10 +20,11 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::fragments::{FragmentsRef, id_runs};
 use crate::input::VertexIndex;
-use crate::resolve::StreamPattern;
 use crate::setup::ClippedPiece;
-use crate::store::{self, PiecewiseCopy, Stores};
-use crate::threads;
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
+use crate::simd::Avx2;
+use crate::store::{self, Drain, FillRow, Stores, StreamPattern};
+use crate::threads::{self, Execution};
 
 /// How attributes vary across a triangle's image.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -78,7 +79,8 @@ impl<'a> Attributes<'a> {
 }
 
 /// Interpolates `attr` over `frags`, whose triangles are `tri` (the same array given to
-/// rasterize). Returns `(H, W, C)` values, row-major.
+/// rasterize). Returns `(H, W, C)` values, row-major. `exec`: the thread count, or an
+/// [`Execution`] (threads and the `simd` switch).
 ///
 /// ```
 /// use persp_core::*;
@@ -97,26 +99,26 @@ pub fn interpolate<I: VertexIndex>(
     tri: &[[I; 3]],
     attr: Attributes,
     mode: InterpMode,
-    threads: Option<usize>,
+    exec: impl Into<Execution>,
 ) -> Result<Vec<f32>> {
     let mut out = zeroed_output(frags.res.pixels(), attr.channels)?;
-    run(frags, tri, attr, mode, threads, &mut out, Stores::Cached, StreamPattern::StagedRows)?;
+    run(frags, tri, attr, mode, exec.into(), &mut out, Stores::Cached, StreamPattern::StagedRows)?;
     Ok(out)
 }
 
 /// [`interpolate`] into an existing `(H, W, C)` buffer (every value is written), so that repeated
 /// frames reuse its memory; written with streaming stores (`store`), as `rasterize_into` does,
-/// in the pattern `resolve::StreamPattern` picks for the CPU (on AMD, four channels go straight
+/// in the pattern [`StreamPattern::for_this_cpu`] picks (in place: four channels go straight
 /// from the register that blends each pixel).
 pub fn interpolate_into<I: VertexIndex>(
     frags: FragmentsRef,
     tri: &[[I; 3]],
     attr: Attributes,
     mode: InterpMode,
-    threads: Option<usize>,
+    exec: impl Into<Execution>,
     out: &mut [f32],
 ) -> Result<()> {
-    run(frags, tri, attr, mode, threads, out, Stores::Streaming, StreamPattern::for_this_cpu())
+    run(frags, tri, attr, mode, exec.into(), out, Stores::Streaming, StreamPattern::for_this_cpu())
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -125,7 +127,7 @@ fn run<I: VertexIndex>(
     tri: &[[I; 3]],
     attr: Attributes,
     mode: InterpMode,
-    threads: Option<usize>,
+    exec: Execution,
     out: &mut [f32],
     stores: Stores,
     pattern: StreamPattern,
@@ -139,8 +141,8 @@ fn run<I: VertexIndex>(
             got: format!("{} values", out.len()),
         });
     }
-    let pool = threads::pool(threads::thread_count(threads)?)?;
-    let rows = Rows { frags, tri: &tri, attr, mode };
+    let pool = threads::pool(threads::thread_count(exec.threads)?)?;
+    let rows = Rows { frags, tri: &tri, attr, mode, simd: exec.simd };
     // The first pixel (in image order) whose tri_id names no triangle, found while filling.
     let first_bad = AtomicUsize::new(usize::MAX);
     let report = |row: usize, bad: Option<usize>| {
@@ -148,18 +150,21 @@ fn run<I: VertexIndex>(
             first_bad.fetch_min(row * width + col, Ordering::Relaxed);
         }
     };
+    #[cfg(not(all(target_arch = "x86_64", feature = "simd")))]
+    let _ = pattern; // the in-place writer is SSE code
     pool.install(|| match stores {
         Stores::Cached => out.par_chunks_mut(width * c).enumerate().for_each(|(row, dst)| report(row, rows.fill(row, 0..width, dst))),
-        #[cfg(target_arch = "x86_64")]
-        Stores::Streaming if pattern == StreamPattern::InPlace && c == 4 && (out.as_ptr() as usize).is_multiple_of(16) => {
+        #[cfg(all(target_arch = "x86_64", feature = "simd"))]
+        Stores::Streaming if exec.simd && pattern == StreamPattern::InPlace && c == 4 && (out.as_ptr() as usize).is_multiple_of(16) => {
             out.par_chunks_mut(width * c).enumerate().for_each(|(row, dst)| report(row, rows.stream_row4(row, dst)));
             store::fence();
         }
         Stores::Streaming => {
-            out.par_chunks_mut(BAND_ROWS * width * c).enumerate().for_each_init(
-                <[Vec<f32>; 2]>::default,
-                |stages, (band, dst)| rows.fill_band(band * BAND_ROWS, dst, stages, report),
-            );
+            out.par_chunks_mut(BAND_ROWS * width * c).enumerate().for_each_init(<[Vec<f32>; 2]>::default, |stages, (band, dst)| {
+                stages.iter_mut().for_each(|stage| stage.resize(width * c, 0.0));
+                let image_rows = dst.chunks_mut(width * c).map(|row| [bytemuck::cast_slice_mut(row)]);
+                store::drain_rows(stages, image_rows, Stores::Streaming, BandRows { rows: &rows, first_row: band * BAND_ROWS, report: &report });
+            });
             store::fence();
         }
     });
@@ -181,67 +186,34 @@ struct Rows<'a> {
     tri: &'a [[u32; 3]],
     attr: Attributes<'a>,
     mode: InterpMode,
+    /// Whether to use the AVX2 build where the CPU has it.
+    simd: bool,
 }
 
 impl Rows<'_> {
     /// Writes columns `cols` of image row `row` (`cols.len() * channels` values) into `dst`;
     /// returns the first column whose tri_id names no triangle (those pixels get 0).
     fn fill(&self, row: usize, cols: Range<usize>, dst: &mut [f32]) -> Option<usize> {
-        #[cfg(target_arch = "x86_64")]
-        if crate::simd::avx2_available() {
-            // SAFETY: the CPU supports AVX2 (checked at run time just above).
-            return unsafe { self.fill_avx2(row, cols, dst) };
+        #[cfg(all(target_arch = "x86_64", feature = "simd"))]
+        if let Some(avx2) = self.simd.then(Avx2::detect).flatten() {
+            // SAFETY: `avx2` proves that the CPU has AVX2.
+            return unsafe { self.fill_avx2(avx2, row, cols, dst) };
         }
+        #[cfg(not(all(target_arch = "x86_64", feature = "simd")))]
+        let _ = self.simd;
         self.fill_channels(row, cols, dst)
-    }
-
-    /// [`fill`](Self::fill) for whole rows of a band of `dst` into reused memory: each row goes
-    /// to a staging row, which is copied to `dst` with streaming stores a slice at a time while
-    /// the next row is computed (as `resolve::resolve_band` does); reports bad ids to `report`.
-    fn fill_band(&self, first_row: usize, dst: &mut [f32], stages: &mut [Vec<f32>; 2], report: impl Fn(usize, Option<usize>)) {
-        let width = self.frags.res.width();
-        let c = self.attr.channels;
-        let [even, odd] = stages;
-        even.resize(width * c, 0.0);
-        odd.resize(width * c, 0.0);
-        let mut previous: Option<&mut [f32]> = None;
-        let mut rows = 0;
-        for row_dst in dst.chunks_mut(width * c) {
-            let (current, staged_before) = if rows % 2 == 0 { (&mut *even, &*odd) } else { (&mut *odd, &*even) };
-            let mut drain = previous.take().map(|d| PiecewiseCopy::new(d, staged_before));
-            let slice = drain.as_ref().map_or(0, |d| d.remaining().div_ceil(width.div_ceil(SEGMENT)));
-            let mut bad = None;
-            for first in (0..width).step_by(SEGMENT) {
-                let cols = first..(first + SEGMENT).min(width);
-                bad = bad.or(self.fill(first_row + rows, cols.clone(), &mut current[cols.start * c..cols.end * c]));
-                if let Some(d) = drain.as_mut() {
-                    d.advance(slice, Stores::Streaming);
-                }
-            }
-            if let Some(d) = drain.as_mut() {
-                d.advance(usize::MAX, Stores::Streaming);
-            }
-            report(first_row + rows, bad);
-            previous = Some(row_dst);
-            rows += 1;
-        }
-        if let Some(d) = previous {
-            let last = if (rows - 1) % 2 == 0 { &*even } else { &*odd };
-            PiecewiseCopy::new(d, &last[..]).advance(usize::MAX, Stores::Streaming);
-        }
     }
 
     /// [`fill_row`](Self::fill_row) of a whole row of four channels into reused memory, each
     /// pixel's values stored from the register that blends them with a streaming store (`out`
     /// is 16-byte aligned): `StreamPattern::InPlace`, for the CPUs where stores that trickle out
-    /// among the arithmetic beat a staged row copied in a burst (on an AMD EPYC, S1's four
-    /// attributes at 3840 x 2160: 14 against 24 ms at 1 thread, 10-12 against 17 ms at 2).
-    /// The same arithmetic as [`blend`], channel for channel, so the same bits.
-    #[cfg(target_arch = "x86_64")]
+    /// among the arithmetic beat a staged row copied in a burst. The same arithmetic as
+    /// [`blend`], channel for channel, so the same bits.
+    #[cfg(all(target_arch = "x86_64", feature = "simd"))]
     fn stream_row4(&self, row: usize, out: &mut [f32]) -> Option<usize> {
         use std::arch::x86_64::*;
         use crate::simd::weighted_sum4;
-        let Rows { frags, tri, attr, mode } = *self;
+        let Rows { frags, tri, attr, mode, .. } = *self;
         let width = frags.res.width();
         assert!(out.len() == width * 4 && (out.as_ptr() as usize).is_multiple_of(16));
         let bary = &frags.bary[row * width..][..width];
@@ -270,10 +242,10 @@ impl Rows<'_> {
         first_bad
     }
 
-    /// The same code compiled for AVX2 (no FMA, so the same bytes).
-    #[cfg(target_arch = "x86_64")]
+    /// The same code compiled for AVX2 (no FMA, so the same bytes); `_avx2` proves the CPU has it.
+    #[cfg(all(target_arch = "x86_64", feature = "simd"))]
     #[target_feature(enable = "avx2")]
-    fn fill_avx2(&self, row: usize, cols: Range<usize>, dst: &mut [f32]) -> Option<usize> {
+    fn fill_avx2(&self, _avx2: Avx2, row: usize, cols: Range<usize>, dst: &mut [f32]) -> Option<usize> {
         self.fill_channels(row, cols, dst)
     }
 
@@ -294,7 +266,7 @@ impl Rows<'_> {
     /// the channel count, or 0 for "`attr.channels`, not known until run time".
     #[inline(always)]
     fn fill_row<const C: usize>(&self, row: usize, cols: Range<usize>, out: &mut [f32]) -> Option<usize> {
-        let Rows { frags, tri, attr, mode } = *self;
+        let Rows { frags, tri, attr, mode, .. } = *self;
         let width = frags.res.width();
         let c = if C == 0 { attr.channels } else { C };
         let ids = &frags.tri_id[row * width..][..cols.end];
@@ -323,6 +295,29 @@ impl Rows<'_> {
             }
         }
         first_bad
+    }
+}
+
+/// A band's rows of a reused output, for [`store::drain_rows`]: each row computed a segment of
+/// columns at a time into its staging row, a slice of the previous row's copy after each.
+struct BandRows<'a, R> {
+    rows: &'a Rows<'a>,
+    first_row: usize,
+    /// Told the first column of each row whose tri_id names no triangle.
+    report: &'a R,
+}
+
+impl<R: Fn(usize, Option<usize>)> FillRow<1, Vec<f32>> for BandRows<'_, R> {
+    fn fill(&mut self, k: usize, stage: &mut Vec<f32>, drain: &mut Drain<'_, 1>) {
+        let (width, c, row) = (self.rows.frags.res.width(), self.rows.attr.channels, self.first_row + k);
+        let slice = drain.bytes().div_ceil(width.div_ceil(SEGMENT));
+        let mut bad = None;
+        for first in (0..width).step_by(SEGMENT) {
+            let cols = first..(first + SEGMENT).min(width);
+            bad = bad.or(self.rows.fill(row, cols.clone(), &mut stage[cols.start * c..cols.end * c]));
+            drain.advance(slice, Stores::Streaming);
+        }
+        (self.report)(row, bad);
     }
 }
 
@@ -395,7 +390,7 @@ mod tests {
                 for pattern in [StreamPattern::StagedRows, StreamPattern::InPlace] {
                     let mut reused = vec![f32::NAN; fresh.len()];
                     assert!((reused.as_ptr() as usize).is_multiple_of(16), "the in-place path needs 16-byte alignment");
-                    run(frags.view(), &tri, attr, mode, Some(2), &mut reused, Stores::Streaming, pattern).unwrap();
+                    run(frags.view(), &tri, attr, mode, Some(2).into(), &mut reused, Stores::Streaming, pattern).unwrap();
                     let same = reused.iter().zip(&fresh).all(|(a, b)| a.to_bits() == b.to_bits());
                     assert!(same, "{c} channels, {mode:?}, {pattern:?}");
                 }
@@ -408,7 +403,7 @@ mod tests {
         let attr = Attributes::new(&values, 4).unwrap();
         for pattern in [StreamPattern::StagedRows, StreamPattern::InPlace] {
             let mut out = vec![0.0f32; res.pixels() * 4];
-            let e = run(bad.view(), &tri, attr, InterpMode::Perspective, None, &mut out, Stores::Streaming, pattern).unwrap_err();
+            let e = run(bad.view(), &tri, attr, InterpMode::Perspective, Execution::default(), &mut out, Stores::Streaming, pattern).unwrap_err();
             assert!(matches!(e, Error::IndexOutOfRange { element: 1234, .. }), "{pattern:?}: {e}");
         }
     }

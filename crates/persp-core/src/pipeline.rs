@@ -15,9 +15,9 @@ use crate::error::Result;
 use crate::fragments::{Fragments, GBufferMut, TriangleData};
 use crate::input::{ClipMesh, CullMode, Resolution};
 use crate::raster::{EMPTY, TileScratch, raster_tile, raster_tile_over};
-use crate::resolve::{RowStaging, StreamPattern, resolve_band};
+use crate::resolve::{RowStaging, resolve_band};
 use crate::setup::{Plane, SetupBatch, SetupContext};
-use crate::store::{self, Stores};
+use crate::store::{self, Stores, StreamPattern};
 use crate::threads;
 use crate::viewport::Viewport;
 

@@ -25,6 +25,9 @@ use crate::bin_entry::BinEntry;
 use crate::binning::{TILE_H, TILE_W, lookup};
 use crate::fixed::ONE_PIXEL;
 use crate::setup::{CoverageTri, Plane, SetupBatch};
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
+use crate::simd::Avx2;
+use crate::simd::{Isa, Portable};
 
 /// `id` of a pixel no piece covers.
 pub const EMPTY: u32 = u32::MAX;
@@ -110,32 +113,36 @@ pub fn raster_tile_over(
     scratch: &mut TileScratch,
     simd: bool,
 ) {
-    #[cfg(target_arch = "x86_64")]
-    if simd && crate::simd::avx2_available() {
-        // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        unsafe { raster_tile_avx2(rows, cols, bin, batches, scratch) };
+    #[cfg(all(target_arch = "x86_64", feature = "simd"))]
+    if let Some(avx2) = simd.then(Avx2::detect).flatten() {
+        // SAFETY: `avx2` proves that the CPU has AVX2.
+        unsafe { raster_tile_avx2(avx2, rows, cols, bin, batches, scratch) };
         return;
     }
-    raster_tile_generic::<false>(rows, cols, bin, batches, scratch);
+    let _ = simd; // the portable build has one path
+    raster_tile_generic(Portable, rows, cols, bin, batches, scratch);
 }
 
 /// The same code compiled for AVX2, spans through the hand-vectorized [`depth_test_span_avx2`].
 /// No FMA is enabled, so every result is bit-identical to the generic path (tested).
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 #[target_feature(enable = "avx2")]
-fn raster_tile_avx2(rows: (i64, i64), cols: (i64, i64), bin: &[BinEntry], batches: &[SetupBatch], scratch: &mut TileScratch) {
-    raster_tile_generic::<true>(rows, cols, bin, batches, scratch);
+fn raster_tile_avx2(avx2: Avx2, rows: (i64, i64), cols: (i64, i64), bin: &[BinEntry], batches: &[SetupBatch], scratch: &mut TileScratch) {
+    raster_tile_generic(avx2, rows, cols, bin, batches, scratch);
 }
 
-/// `AVX2`: whether the CPU has AVX2 (the caller is compiled for it).
+/// The tile's pieces rastered with the kernels of `isa` (whose build the caller is compiled for).
 #[inline(always)]
-fn raster_tile_generic<const AVX2: bool>(
+fn raster_tile_generic<S: Isa>(
+    isa: S,
     rows: (i64, i64),
     cols: (i64, i64),
     bin: &[BinEntry],
     batches: &[SetupBatch],
     scratch: &mut TileScratch,
 ) {
+    #[cfg(not(all(target_arch = "x86_64", feature = "simd")))]
+    let _ = isa;
     for (k, &entry) in bin.iter().enumerate() {
         // Pieces are scattered through memory (a bin lists every fourth, every hundredth...):
         // fetch the one a few entries ahead while this one is rasterized.
@@ -147,9 +154,9 @@ fn raster_tile_generic<const AVX2: bool>(
         let (r0, r1) = (rows.0.max(br0), rows.1.min(br1));
         let (c0, c1) = (cols.0.max(bc0), cols.1.min(bc1));
         if !full && c1 - c0 < NARROW {
-            #[cfg(target_arch = "x86_64")]
-            if AVX2 {
-                // SAFETY: `AVX2` says the CPU has AVX2.
+            #[cfg(all(target_arch = "x86_64", feature = "simd"))]
+            if let Some(_avx2) = isa.avx2() {
+                // SAFETY: `_avx2` proves that the CPU has AVX2.
                 unsafe { raster_narrow_avx2(piece, (r0, r1), (c0, c1), rows, cols, scratch) };
                 continue;
             }
@@ -172,9 +179,9 @@ fn raster_tile_generic<const AVX2: bool>(
             let start = base + (lo - cols.0) as usize;
             let end = base + (hi - cols.0) as usize + 1;
             let row_part = piece.depth.row_part(row as f64);
-            #[cfg(target_arch = "x86_64")]
-            if AVX2 {
-                // SAFETY: `AVX2` says the CPU has AVX2.
+            #[cfg(all(target_arch = "x86_64", feature = "simd"))]
+            if let Some(_avx2) = isa.avx2() {
+                // SAFETY: `_avx2` proves that the CPU has AVX2.
                 unsafe { depth_test_span_avx2(scratch, start..end, lo as f64, piece.depth.a, row_part, piece.parent) };
                 continue;
             }
@@ -196,7 +203,7 @@ const PREFETCH_AHEAD: usize = 4;
 /// Asks for the cache lines of `piece` (a hint: no effect on results).
 #[inline(always)]
 fn prefetch(piece: &CoverageTri) {
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", feature = "simd"))]
     {
         use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
         let p = (piece as *const CoverageTri).cast::<i8>();
@@ -207,7 +214,7 @@ fn prefetch(piece: &CoverageTri) {
             _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
         }
     }
-    #[cfg(not(target_arch = "x86_64"))]
+    #[cfg(not(all(target_arch = "x86_64", feature = "simd")))]
     let _ = piece;
 }
 
@@ -267,7 +274,7 @@ const SCRATCH: usize = TILE_W * TILE_H + SPAN_LANES;
 /// [`depth_test_span`] over `scratch[span]`, eight pixels a step in AVX2 registers, the last
 /// step masked to the span. The compiler's own vectorization of the loop spent most of its
 /// instructions on the scalar remainder of each row. Same arithmetic, same bits.
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 #[target_feature(enable = "avx2")]
 fn depth_test_span_avx2(scratch: &mut TileScratch, span: std::ops::Range<usize>, first_col: f64, a: f64, row_part: f64, winner: u32) {
     use std::arch::x86_64::*;
@@ -290,7 +297,7 @@ fn depth_test_span_avx2(scratch: &mut TileScratch, span: std::ops::Range<usize>,
 /// [`raster_narrow`] with the eight columns of a row tested at once in AVX2 registers: the edge
 /// functions in two i64 vectors per edge, the lanes' coverage packed to one mask, then one
 /// masked [`depth_test8`]. The same integers and depth expression, so the same bits.
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 #[target_feature(enable = "avx2")]
 fn raster_narrow_avx2(
     piece: &CoverageTri,
@@ -332,14 +339,14 @@ fn raster_narrow_avx2(
 }
 
 /// A depth plane's row, for eight consecutive columns at a time.
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 #[derive(Clone, Copy)]
 struct Plane8 {
     a: std::arch::x86_64::__m256d,
     row_part: std::arch::x86_64::__m256d,
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 impl Plane8 {
     #[target_feature(enable = "avx2")]
     fn new(a: f64, row_part: f64) -> Self {
@@ -365,7 +372,7 @@ impl Plane8 {
 ///
 /// # Safety
 /// The CPU must have AVX2, and `i < TILE_W * TILE_H` (so `i + 8 <= SCRATCH`).
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 #[target_feature(enable = "avx2")]
 #[inline]
 unsafe fn depth_test8(
@@ -390,9 +397,8 @@ unsafe fn depth_test8(
 
 /// `v` itself, hidden from the optimizer. Without it LLVM turns "load, blend with the load,
 /// store to the same address" into a masked store (`vmaskmovps`), which AMD's Zen cores run at a
-/// fraction of a plain store's rate: it took 27% of S3's samples on a Zen 4 machine, where the
-/// plain load, blend and store are a few cycles.
-#[cfg(target_arch = "x86_64")]
+/// fraction of a plain store's rate, where the plain load, blend and store take a few cycles.
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 #[target_feature(enable = "avx2")]
 #[inline]
 fn opaque(mut v: std::arch::x86_64::__m256) -> std::arch::x86_64::__m256 {

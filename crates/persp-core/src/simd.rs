@@ -1,45 +1,86 @@
-//! Run-time choice of the vector path. The vector and generic paths are the same source compiled
-//! twice (`raster`, `resolve`), with no FMA, so they give identical bytes; the tests compare them
-//! through `RasterOptions::simd`.
+//! Run-time choice of the vector path, and the proof that it may run.
+//!
+//! The hot loops (`raster`, `resolve`, `interpolate`, `texture`) are written once, generic over an
+//! [`Isa`]: [`Portable`], or [`Avx2`], a token that only [`Avx2::detect`] makes, so that no safe
+//! call can reach AVX2 instructions on a CPU without them. Each loop's AVX2 instance is compiled
+//! inside a `#[target_feature(enable = "avx2")]` function taking the token; no FMA is enabled, so
+//! both instances give the same bits (each is tested against its portable twin).
+//!
+//! Every x86 intrinsic is behind `cfg(all(target_arch = "x86_64", feature = "simd"))`: without the
+//! default-on cargo feature `simd`, or off x86_64, the crate compiles none and [`Portable`] is the
+//! only [`Isa`].
 
-use std::sync::OnceLock;
-
-/// Whether this CPU can run the AVX2 build of the hot loops.
-pub fn avx2_available() -> bool {
-    static AVAILABLE: OnceLock<bool> = OnceLock::new();
-    *AVAILABLE.get_or_init(|| {
-        #[cfg(target_arch = "x86_64")]
-        {
-            std::arch::is_x86_feature_detected!("avx2")
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            false
-        }
-    })
+/// An instruction set the hot loops are compiled for: [`Portable`] or (x86_64 with the `simd`
+/// feature) [`Avx2`]. Sealed: implemented only here.
+pub trait Isa: Copy + Send + Sync + private::Sealed {
+    /// The AVX2 proof, if this is the AVX2 instance.
+    #[cfg(all(target_arch = "x86_64", feature = "simd"))]
+    fn avx2(self) -> Option<Avx2>;
 }
 
-/// Whether this CPU is an AMD one (where `resolve::StreamPattern` differs).
+mod private {
+    pub trait Sealed {}
+}
+
+/// Plain Rust, for any CPU (the compiler's own vectorization, baseline instructions).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Portable;
+
+impl private::Sealed for Portable {}
+
+impl Isa for Portable {
+    #[cfg(all(target_arch = "x86_64", feature = "simd"))]
+    #[inline(always)]
+    fn avx2(self) -> Option<Avx2> {
+        None
+    }
+}
+
+/// Proof that this CPU runs AVX2: zero-sized, and made only by [`Avx2::detect`] (its field is
+/// private), so that code holding one may execute AVX2 instructions.
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Avx2 {
+    _detected: (),
+}
+
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
+impl Avx2 {
+    /// The token, if this CPU has AVX2 (detected once, then cached).
+    pub fn detect() -> Option<Avx2> {
+        use std::sync::OnceLock;
+        static AVAILABLE: OnceLock<bool> = OnceLock::new();
+        AVAILABLE.get_or_init(|| std::arch::is_x86_feature_detected!("avx2")).then_some(Avx2 { _detected: () })
+    }
+}
+
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
+impl private::Sealed for Avx2 {}
+
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
+impl Isa for Avx2 {
+    #[inline(always)]
+    fn avx2(self) -> Option<Avx2> {
+        Some(self)
+    }
+}
+
+/// Whether this CPU is an AMD one (where `store::StreamPattern` differs).
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 pub fn cpu_is_amd() -> bool {
+    use std::sync::OnceLock;
     static AMD: OnceLock<bool> = OnceLock::new();
     *AMD.get_or_init(|| {
-        #[cfg(target_arch = "x86_64")]
-        {
-            let id = std::arch::x86_64::__cpuid(0);
-            // The vendor string, 12 bytes in EBX, EDX, ECX: "AuthenticAMD".
-            [id.ebx, id.edx, id.ecx] == [0x6874_7541, 0x6974_6e65, 0x444d_4163]
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            false
-        }
+        let id = std::arch::x86_64::__cpuid(0);
+        // The vendor string, 12 bytes in EBX, EDX, ECX: "AuthenticAMD".
+        [id.ebx, id.edx, id.ecx] == [0x6874_7541, 0x6974_6e65, 0x444d_4163]
     })
 }
 
 /// `(w0 v0 + w1 v1) + ...` of four-lane vectors, left to right, in SSE (part of the x86_64
 /// baseline): the operations of the per-channel scalar sums in their order, so the same bits.
-/// Blends four-channel attributes (`interpolate`) and texels (`texture::sample`).
-#[cfg(target_arch = "x86_64")]
+/// Blends four-channel attributes (`interpolate`) and texels (`texture`).
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 #[inline(always)]
 pub(crate) fn weighted_sum4<const N: usize>(w: [f32; N], v: &[std::arch::x86_64::__m128; N]) -> std::arch::x86_64::__m128 {
     use std::arch::x86_64::*;

@@ -58,3 +58,25 @@ pub fn parallel_fill(bytes: &mut [u8], value: u8, threads: usize) -> Result<()> 
     pool.install(|| bytes.par_chunks_mut(chunk).for_each(|c| c.fill(value)));
     Ok(())
 }
+
+/// How a call runs: on `threads` threads (`None`: [`thread_count`]'s default), and with the
+/// vector (AVX2) build of its hot loops where the CPU has it if `simd` (`false` forces the
+/// portable code, which gives the same bytes; as `RasterOptions::simd`). A thread count alone,
+/// `Option<usize>`, converts to it with `simd` on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Execution {
+    pub threads: Option<usize>,
+    pub simd: bool,
+}
+
+impl Default for Execution {
+    fn default() -> Self {
+        Execution { threads: None, simd: true }
+    }
+}
+
+impl From<Option<usize>> for Execution {
+    fn from(threads: Option<usize>) -> Self {
+        Execution { threads, simd: true }
+    }
+}

@@ -10,7 +10,7 @@ use crate::binning::TILE_W;
 use crate::fragments::GBufferMut;
 use crate::pipeline::{Primitives, Target, WorkspaceCache};
 use crate::raster::{EMPTY, TileScratch};
-use crate::resolve::GBufferRow;
+use crate::fragments::GBufferRow;
 use crate::setup::SetupBatch;
 
 use super::setup::{LinePlanes, PrimChunk, planes_of};

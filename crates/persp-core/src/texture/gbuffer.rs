@@ -16,19 +16,24 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
-use super::sample::{BATCH, Sample, SampleJob, check_finite, with_reader};
+use super::dispatch::{BATCH, Sample, SampleJob, with_reader};
+use super::sample::check_finite;
 use super::{Sampler, Texture};
 use crate::derivatives::perspective_pair_gradients;
 use crate::error::{Error, Result};
 use crate::fragments::{FragmentsRef, id_runs};
 use crate::input::VertexIndex;
 use crate::interpolate::blend;
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
+use crate::simd::Avx2;
+use crate::simd::{Isa, Portable};
 use crate::store::{self, Stores};
-use crate::threads;
+use crate::threads::{self, Execution};
 
 /// Samples `tex` at every pixel of `frags` (module doc): `uv` holds the texture coordinates of
 /// each vertex of `tri` (the triangles given to rasterize), interpolated perspective-correct.
 /// Returns `(H, W, C)` linear values, row-major (`C = tex.channels()`), 0 on empty pixels.
+/// `exec`: the thread count, or an [`Execution`] (threads and the `simd` switch).
 ///
 /// ```
 /// use persp_core::texture::{ColorSpace, Sampler, Texture, texture_fragments};
@@ -51,7 +56,7 @@ pub fn texture_fragments<I: VertexIndex>(
     tri: &[[I; 3]],
     uv: &[[f32; 2]],
     sampler: &Sampler,
-    threads: Option<usize>,
+    exec: impl Into<Execution>,
 ) -> Result<Vec<f32>> {
     let n = frags.res.pixels() * tex.channels();
     Vec::<f32>::new()
@@ -59,7 +64,7 @@ pub fn texture_fragments<I: VertexIndex>(
         .map_err(|_| Error::OutOfMemory { arg: "out", bytes: n as u128 * 4 })?;
     // Zeroed pages come lazily from the allocator (calloc); ordinary stores suit them (`store`).
     let mut out = vec![0.0f32; n];
-    run(tex, frags, tri, uv, sampler, threads, &mut out, Stores::Cached)?;
+    run(tex, frags, tri, uv, sampler, exec.into(), &mut out, Stores::Cached)?;
     Ok(out)
 }
 
@@ -71,10 +76,10 @@ pub fn texture_fragments_into<I: VertexIndex>(
     tri: &[[I; 3]],
     uv: &[[f32; 2]],
     sampler: &Sampler,
-    threads: Option<usize>,
+    exec: impl Into<Execution>,
     out: &mut [f32],
 ) -> Result<()> {
-    run(tex, frags, tri, uv, sampler, threads, out, Stores::Streaming)
+    run(tex, frags, tri, uv, sampler, exec.into(), out, Stores::Streaming)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -84,7 +89,7 @@ fn run<I: VertexIndex>(
     tri: &[[I; 3]],
     uv: &[[f32; 2]],
     sampler: &Sampler,
-    threads: Option<usize>,
+    exec: Execution,
     out: &mut [f32],
     stores: Stores,
 ) -> Result<()> {
@@ -100,8 +105,9 @@ fn run<I: VertexIndex>(
         });
     }
     let faults = Faults { bad_id: AtomicUsize::new(usize::MAX), non_finite: AtomicUsize::new(usize::MAX) };
-    let pool = threads::pool(threads::thread_count(threads)?)?;
-    pool.install(|| with_reader(tex, sampler, Pixels { frags, tri: &tri, uv, out, stores, faults: &faults }));
+    let pool = threads::pool(threads::thread_count(exec.threads)?)?;
+    let rows = Rows { frags, tri: &tri, uv, faults: &faults, simd: exec.simd };
+    pool.install(|| with_reader(tex, sampler, Pixels { rows, out, stores }));
     if let p @ 0..usize::MAX = faults.bad_id.into_inner() {
         return Err(frags.bad_tri_id(p));
     }
@@ -126,19 +132,15 @@ struct Faults {
 
 /// [`run`]'s work: every image row, in parallel.
 struct Pixels<'a> {
-    frags: FragmentsRef<'a>,
-    tri: &'a [[u32; 3]],
-    uv: &'a [[f32; 2]],
+    rows: Rows<'a>,
     out: &'a mut [f32],
     stores: Stores,
-    faults: &'a Faults,
 }
 
 impl SampleJob for Pixels<'_> {
     fn run<const C: usize, R: Sample<C>>(self, reader: &R) {
-        let Pixels { frags, tri, uv, out, stores, faults } = self;
-        let rows = Rows { frags, tri, uv, faults };
-        let width = frags.res.width();
+        let Pixels { rows, out, stores } = self;
+        let width = rows.frags.res.width();
         match stores {
             Stores::Cached => out.par_chunks_mut(width * C).enumerate().for_each(|(row, dst)| rows.fill(reader, row, dst)),
             Stores::Streaming => {
@@ -162,29 +164,35 @@ struct Rows<'a> {
     tri: &'a [[u32; 3]],
     uv: &'a [[f32; 2]],
     faults: &'a Faults,
+    /// Whether to use the AVX2 build where the CPU has it.
+    simd: bool,
 }
 
 impl Rows<'_> {
     /// Writes image row `row` (`width * C` values) into `dst`.
     fn fill<const C: usize, R: Sample<C>>(&self, reader: &R, row: usize, dst: &mut [f32]) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::simd::avx2_available() {
-            // SAFETY: the CPU supports AVX2 (checked at run time just above).
-            return unsafe { self.fill_avx2(reader, row, dst) };
+        #[cfg(all(target_arch = "x86_64", feature = "simd"))]
+        if let Some(avx2) = self.simd.then(Avx2::detect).flatten() {
+            // SAFETY: `avx2` proves that the CPU has AVX2.
+            return unsafe { self.fill_avx2(avx2, reader, row, dst) };
         }
-        self.fill_row::<C, R, false>(reader, row, dst)
+        #[cfg(not(all(target_arch = "x86_64", feature = "simd")))]
+        let _ = self.simd;
+        self.fill_row(Portable, reader, row, dst)
     }
 
     /// The same code compiled for AVX2 (no FMA, so the same bytes).
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", feature = "simd"))]
     #[target_feature(enable = "avx2")]
-    fn fill_avx2<const C: usize, R: Sample<C>>(&self, reader: &R, row: usize, dst: &mut [f32]) {
-        self.fill_row::<C, R, true>(reader, row, dst)
+    fn fill_avx2<const C: usize, R: Sample<C>>(&self, avx2: Avx2, reader: &R, row: usize, dst: &mut [f32]) {
+        self.fill_row(avx2, reader, row, dst)
     }
 
+    /// Writes image row `row` into `dst` with the reads of `isa` (whose build the caller is
+    /// compiled for).
     #[inline(always)]
-    fn fill_row<const C: usize, R: Sample<C>, const AVX2: bool>(&self, reader: &R, row: usize, dst: &mut [f32]) {
-        let Rows { frags, tri, uv, faults } = *self;
+    fn fill_row<const C: usize, R: Sample<C>, S: Isa>(&self, isa: S, reader: &R, row: usize, dst: &mut [f32]) {
+        let Rows { frags, tri, uv, faults, .. } = *self;
         let width = frags.res.width();
         let ids = &frags.tri_id[row * width..][..width];
         let bary = &frags.bary[row * width..][..width];
@@ -213,7 +221,7 @@ impl Rows<'_> {
                 if let Some(planes) = &planes {
                     perspective_pair_gradients(planes, row, cols.clone(), us, vs, &mut dx, &mut dy);
                 }
-                reader.sample_batch::<AVX2>(&at[..n], Some((&dx[..n], &dy[..n])), texels);
+                reader.sample_batch(isa, &at[..n], Some((&dx[..n], &dy[..n])), texels);
                 // Overflowed values (from huge per-vertex ones) were sampled harmlessly; they
                 // make the call an error. The whole batch is checked at once (it vectorizes),
                 // and searched only when it fails.
@@ -230,7 +238,8 @@ impl Rows<'_> {
     }
 }
 
-#[cfg(test)]
+/// The AVX2 build against its portable twin (only where there is one).
+#[cfg(all(test, target_arch = "x86_64", feature = "simd"))]
 mod tests {
     use super::*;
     use crate::texture::{ColorSpace, Filter, Wrap};
@@ -238,6 +247,7 @@ mod tests {
 
     /// Both builds of [`Rows::fill_row`] over every row of one image.
     struct Both<'a> {
+        avx2: Avx2,
         rows: Rows<'a>,
         width: usize,
         out: [&'a mut [f32]; 2],
@@ -247,23 +257,17 @@ mod tests {
         fn run<const C: usize, R: Sample<C>>(self, reader: &R) {
             let [a, b] = self.out;
             for (row, (a, b)) in a.chunks_mut(self.width * C).zip(b.chunks_mut(self.width * C)).enumerate() {
-                self.rows.fill_row::<C, R, false>(reader, row, a);
-                #[cfg(target_arch = "x86_64")]
-                // SAFETY: the caller checked that the CPU has AVX2.
-                unsafe {
-                    self.rows.fill_avx2(reader, row, b)
-                };
+                self.rows.fill_row(Portable, reader, row, a);
+                // SAFETY: `self.avx2` proves that the CPU has AVX2.
+                unsafe { self.rows.fill_avx2(self.avx2, reader, row, b) };
             }
         }
     }
 
     /// The AVX2 build must give the same bits as the portable one (no FMA contraction).
     #[test]
-    #[cfg(target_arch = "x86_64")]
     fn avx2_and_portable_builds_agree_bit_for_bit() {
-        if !crate::simd::avx2_available() {
-            return;
-        }
+        let avx2 = Avx2::detect().expect("this test needs a CPU with AVX2 (the portable build, `--no-default-features`, has no AVX2 path to test)");
         // A receding plane: every level of detail.
         let pos = [[-1.0, -1.0, 0.0, 1.0], [1.0, -1.0, 0.0, 1.0], [20.0, 0.5, 0.99, 20.0], [-20.0, 0.5, 0.99, 20.0]];
         let tri = [[0u32, 1, 2], [0, 2, 3]];
@@ -272,7 +276,7 @@ mod tests {
             .unwrap();
         let uv = [[0.0, 0.0], [3.0, 0.0], [3.0, 40.0], [0.0, 40.0]];
         let faults = Faults { bad_id: AtomicUsize::new(usize::MAX), non_finite: AtomicUsize::new(usize::MAX) };
-        let rows = Rows { frags: frags.view(), tri: &tri, uv: &uv, faults: &faults };
+        let rows = Rows { frags: frags.view(), tri: &tri, uv: &uv, faults: &faults, simd: true };
         // RGB and RGBA, sides of any length and powers of two (which the AVX2 build reads eight
         // samples at a time, `quads8`), each wrap mode alone and paired with another.
         for (c, (tw, th)) in [(3, (29, 31)), (4, (29, 31)), (4, (32, 16))] {
@@ -284,7 +288,7 @@ mod tests {
                         let sampler = Sampler { filter, wrap: wraps, border: [0.5; 4], ..Default::default() };
                         let n = h as usize * w as usize * c;
                         let (mut a, mut b) = (vec![0.0f32; n], vec![1.0f32; n]);
-                        with_reader(&tex, &sampler, Both { rows, width: w as usize, out: [&mut a, &mut b] });
+                        with_reader(&tex, &sampler, Both { avx2, rows, width: w as usize, out: [&mut a, &mut b] });
                         assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{c} channels, {filter:?} {wraps:?}");
                         assert!(a.iter().any(|&v| v > 0.0));
                     }

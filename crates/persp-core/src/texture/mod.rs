@@ -12,12 +12,18 @@
 //! | derivatives | `uv` change per pixel, as [`crate::derivatives`] gives them (sign does not matter) |
 //!
 //! Submodules: [`mip`] builds the chain, [`lod`] picks levels, [`wrap`] maps texel indices,
-//! [`sample`](mod@sample) filters, [`gbuffer`] samples straight from the G-buffer (coordinates and
+//! [`sample`](mod@sample) is the sampling API, whose filters (`filter`) read levels through
+//! `level` and are compiled per sampler by `dispatch` (with `quads8`, eight AVX2 reads at a
+//! time, on x86_64), and [`gbuffer`] samples straight from the G-buffer (coordinates and
 //! derivatives computed per covered pixel, nothing in between written out).
 
+mod dispatch;
+mod filter;
 pub mod gbuffer;
+mod level;
 pub mod lod;
 pub mod mip;
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 mod quads8;
 pub mod sample;
 pub mod wrap;

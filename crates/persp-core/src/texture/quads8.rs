@@ -1,7 +1,7 @@
 //! Bilinear and trilinear reads of four-channel textures whose sides are powers of two, with the
-//! repeat wrap on both axes (the common case, S4's), eight samples at a time in AVX2: the same
-//! values, bit for bit, as the per-sample code of [`super::sample`] (tested there, against the
-//! portable build, which does not use this).
+//! repeat wrap on both axes (the common case), eight samples at a time in AVX2: the same values,
+//! bit for bit, as the per-sample code of [`super::filter`] (tested in [`super::sample`] and
+//! [`super::gbuffer`], against the portable build, which does not use this).
 //!
 //! Per sample the per-sample code is one long chain of dependent operations, from the coordinates
 //! through the texel indices and weights to the blend, and the CPU's window of instructions in
@@ -18,7 +18,7 @@
 
 use std::arch::x86_64::*;
 
-use super::sample::{Blend, LevelView, mix};
+use super::level::{Blend, LevelView, mix};
 use crate::simd::weighted_sum4;
 
 /// The samples a call takes.

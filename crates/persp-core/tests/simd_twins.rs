@@ -19,11 +19,14 @@ fn same_bits(a: &[f32], b: &[f32]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
-/// A scene for every kernel: a soup of small triangles (narrow pieces, general tiles) over a
-/// receding ground plane the near plane clips (sole-piece tiles, long runs, affine pieces), with
-/// empty sky above it.
+/// A scene for every kernel: a soup of triangles of mixed sizes (narrow pieces, general tiles)
+/// in the image's left half, over a receding ground plane the near plane clips (sole-piece
+/// tiles, long runs, affine pieces) in its lower half, and the empty upper right quarter.
 fn scene(aspect: f64) -> (Vec<[f32; 4]>, Vec<[u32; 3]>) {
-    let (mut pos, mut tri) = random_soup(&mut Rng::new(11), 1500, aspect);
+    let (mut pos, mut tri) = random_soup(&mut Rng::new(11), 600, aspect);
+    for p in &mut pos {
+        p[0] = (p[0] - p[3]) / 2.0; // x_ndc -> (x_ndc - 1) / 2
+    }
     let first = pos.len() as u32;
     pos.extend([[-2.0, -1.0, -1.5, 0.5], [2.0, -1.0, -1.5, 0.5], [60.0, 0.2, 59.0, 60.0], [-60.0, 0.2, 59.0, 60.0]]);
     tri.extend([[first, first + 1, first + 2], [first, first + 2, first + 3]]);

@@ -7,10 +7,9 @@
 //! `[0, 1]`, `lines::setup`), that end's weights, depth and `w`.
 
 use crate::binning::TILE_W;
-use crate::fragments::GBufferMut;
+use crate::fragments::{GBufferMut, GBufferRow};
 use crate::pipeline::{Primitives, Target, WorkspaceCache};
 use crate::raster::{EMPTY, TileScratch};
-use crate::fragments::GBufferRow;
 use crate::setup::SetupBatch;
 
 use super::setup::{LinePlanes, PrimChunk, planes_of};

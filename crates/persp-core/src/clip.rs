@@ -59,6 +59,9 @@ impl Polygon {
 
 /// What of a triangle survives clipping.
 #[derive(Debug, Clone, Copy)]
+// One lives on the stack per triangle being set up; boxing the polygon would allocate for each
+// clipped triangle.
+#[allow(clippy::large_enum_variant)]
 pub enum Clipped {
     Inside,
     Outside,

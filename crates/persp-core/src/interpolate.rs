@@ -59,7 +59,7 @@ pub struct Attributes<'a> {
 
 impl<'a> Attributes<'a> {
     pub fn new(values: &'a [f32], channels: usize) -> Result<Self> {
-        if channels == 0 || values.len() % channels != 0 {
+        if channels == 0 || !values.len().is_multiple_of(channels) {
             return Err(Error::Shape {
                 arg: "attr",
                 expected: "an (N, C) array with C >= 1".into(),

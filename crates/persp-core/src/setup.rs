@@ -181,10 +181,10 @@ impl SetupContext {
                 if self.culled_early(&pixel) {
                     return;
                 }
-                if let Some(piece) = self.snap(pixel) {
-                    if let Some(depth) = self.depth_plane(parent, corners, out) {
-                        out.coverage.push(piece.with(depth, parent));
-                    }
+                if let Some(piece) = self.snap(pixel)
+                    && let Some(depth) = self.depth_plane(parent, corners, out)
+                {
+                    out.coverage.push(piece.with(depth, parent));
                 }
             }
             Clipped::Polygon(poly) => self.setup_polygon(parent, corners, poly, out),

@@ -17,6 +17,8 @@ fn polygon(corners: [[f32; 4]; 3]) -> Vec<ClipVertex> {
 
 /// Every clipped vertex is within the near and far planes, its barycentrics sum to 1, and they
 /// reproduce its position from the parent's corners.
+// Coordinate k of several arrays at once: clearest by index.
+#[allow(clippy::needless_range_loop)]
 fn check_vertices(corners: &[[f32; 4]; 3], verts: &[ClipVertex]) {
     for v in verts {
         let [_, _, z, w] = v.pos;

@@ -1,6 +1,9 @@
 //! Property tests (proptest) for clipping and setup. The seed is fixed so that CI runs the same
 //! cases every time; set `PROPTEST_CASES` to explore more locally.
 
+// Coordinate k of several arrays at once (in proptest! bodies): clearest by index.
+#![allow(clippy::needless_range_loop)]
+
 use persp_core::clip::{ClipPlanes, Clipped};
 use persp_core::edge::Edge;
 use persp_core::viewport::Viewport;

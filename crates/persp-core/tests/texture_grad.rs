@@ -17,9 +17,12 @@ impl Lcg {
     }
 }
 
+/// uv, d/dx and d/dy per point.
+type Points = (Vec<[f32; 2]>, Vec<[f32; 2]>, Vec<[f32; 2]>);
+
 /// Coordinates over a few periods, and derivatives whose footprints span magnification to beyond
 /// the last level, anisotropic ones included.
-fn points(rng: &mut Lcg, n: usize, side: usize) -> (Vec<[f32; 2]>, Vec<[f32; 2]>, Vec<[f32; 2]>) {
+fn points(rng: &mut Lcg, n: usize, side: usize) -> Points {
     let uv = (0..n).map(|_| [(rng.next() * 4.0 - 1.5) as f32, (rng.next() * 4.0 - 1.5) as f32]).collect();
     let mut deriv = |_| {
         let len = 2f64.powf(rng.next() * 6.0 - 2.0) / side as f64;

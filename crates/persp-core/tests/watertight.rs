@@ -44,7 +44,7 @@ fn complementary_halves_cover_each_pixel_exactly_once() {
     let mut rng = Rng::new(3);
     let (pos, tri) = jittered_grid(40, &mut rng);
     let whole = render(&pos, &tri, res, CullMode::None, 2);
-    let pick: Vec<bool> = (0..tri.len()).map(|_| rng.next_u64() % 2 == 0).collect();
+    let pick: Vec<bool> = (0..tri.len()).map(|_| rng.next_u64().is_multiple_of(2)).collect();
     let half = |want: bool| -> Vec<[u32; 3]> {
         tri.iter().zip(&pick).map(|(t, &p)| if p == want { *t } else { [0, 0, 0] }).collect()
     };

@@ -89,7 +89,7 @@ impl Fragments {
     pub fn from_planes(
         py: Python<'_>,
         res: Resolution,
-        (tri_id, bary, depth, w): (Vec<i32>, Vec<f32>, Vec<f32>, Vec<f32>),
+        (tri_id, bary, depth, w): crate::pool::GBufferPlanes,
         triangles: TriangleData,
     ) -> PyResult<Self> {
         let (h, wd) = (res.height(), res.width());

@@ -96,9 +96,12 @@ pub fn take<T: Pooled>(len: usize) -> Option<Vec<T>> {
     T::unwrap(buffer).ok()
 }
 
+/// A G-buffer's planes: `tri_id`, `bary` flat, `depth`, `w`.
+pub type GBufferPlanes = (Vec<i32>, Vec<f32>, Vec<f32>, Vec<f32>);
+
 /// The four planes of an `n`-pixel G-buffer (`tri_id`, `bary` flat, `depth`, `w`), if the pool
 /// has all four; otherwise it keeps them all.
-pub fn take_gbuffer(n: usize) -> Option<(Vec<i32>, Vec<f32>, Vec<f32>, Vec<f32>)> {
+pub fn take_gbuffer(n: usize) -> Option<GBufferPlanes> {
     let tri_id = take::<i32>(n)?;
     let planes = (take::<f32>(3 * n), take::<f32>(n), take::<f32>(n));
     match planes {

@@ -63,7 +63,7 @@ pub fn interpolate_backward<T: Real, I: VertexIndex>(
     grads: &InterpolateGrads<T>,
     threads: Option<usize>,
 ) -> Result<InterpolatedGrads> {
-    if channels == 0 || attr.len() % channels != 0 {
+    if channels == 0 || !attr.len().is_multiple_of(channels) {
         return Err(Error::Shape { arg: "attr", expected: "an (N, C) array with C >= 1".into(), got: format!("{} values in rows of {channels}", attr.len()) });
     }
     let vertices = attr.len() / channels;

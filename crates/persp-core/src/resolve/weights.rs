@@ -119,6 +119,8 @@ pub(super) fn run_resolvable(planes: &[Plane; 3], row_parts: [f64; 3], first: f6
 /// Branch-free (`&`, not `&&`), so that loops calling it vectorize.
 #[inline(always)]
 pub(super) fn unresolvable(depth: f32, w: f32, bary: [f32; 3]) -> bool {
+    // `&`, not a range's `&&`: no branch, so that the loops calling this vectorize.
+    #[allow(clippy::manual_range_contains)]
     let weight_ok = |b: f32| (b >= -1.0) & (b <= 2.0);
     let ok = (depth < f32::INFINITY) & (w > 0.0) & (w < f32::INFINITY);
     !(ok & weight_ok(bary[0]) & weight_ok(bary[1]) & weight_ok(bary[2]))

@@ -17,6 +17,8 @@ use crate::simd::Isa;
 #[inline(always)]
 fn floor_split(x: f64) -> (i64, f64) {
     const LIMIT: f64 = (1u64 << 52) as f64;
+    // Not `clamp`: `max`/`min` send NaN to a bound, where `clamp` would keep it.
+    #[allow(clippy::manual_clamp)]
     let x = x.max(-LIMIT).min(LIMIT);
     let whole = x.floor();
     // SAFETY: `whole` is an integer in [-2^52, 2^52], which i64 holds exactly.

@@ -25,6 +25,8 @@ pub fn pixel_ndc(res: Resolution, row: usize, col: usize) -> (f64, f64) {
     (x, y)
 }
 
+// Gaussian elimination reads clearest with the row and column indices written out.
+#[allow(clippy::needless_range_loop)]
 fn solve3(mut a: [[f64; 4]; 3]) -> Option<[f64; 3]> {
     for col in 0..3 {
         let pivot = (col..3).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
@@ -103,10 +105,10 @@ pub fn hits_at(pos: &[[f32; 4]], tri: &[[u32; 3]], cull: CullMode, x: f64, y: f6
         .filter_map(|(t, idx)| {
             let corners = idx.map(|i| pos[i as usize]);
             let margin = 1e-6;
-            if let Some([x0, x1, y0, y1]) = ndc_bounds(&corners) {
-                if x < x0 - margin || x > x1 + margin || y < y0 - margin || y > y1 + margin {
-                    return None;
-                }
+            if let Some([x0, x1, y0, y1]) = ndc_bounds(&corners)
+                && (x < x0 - margin || x > x1 + margin || y < y0 - margin || y > y1 + margin)
+            {
+                return None;
             }
             let f = facing(&corners);
             let culled = match cull {

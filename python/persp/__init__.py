@@ -20,6 +20,7 @@ The package, by topic (each module's doc has the details):
   ``texture_backward`` (its gradients);
 - ``memory``: the recycled memory of the arrays plain calls return;
 - ``gradients``: ``rasterize_backward``, ``interpolate_backward`` (docs/gradients.md);
+- ``antialias``: ``Topology``, ``antialias``, ``antialias_backward``;
 - ``lines``: ``rasterize_lines``, ``rasterize_points``, ``draw_wireframe``, ``mesh_edges``;
 - ``mesh``: ``Mesh``, ``Material``; ``camera``: ``Camera``; ``rendering``: ``render``;
   ``files``: ``load_mesh``, ``save``.
@@ -43,6 +44,7 @@ from .raster import Fragments, rasterize
 from .rendering import SHADES, render
 from .texture import Texture, flip_v, texture, texture_fragments
 from .texture_grad import TextureGradients, texture_backward
+from .antialias import Topology, antialias, antialias_backward
 
 __all__ = [
     "__version__",
@@ -53,4 +55,5 @@ __all__ = [
     "TextureGradients", "texture_backward",
     "set_buffer_pool_limit", "release_buffers",
     "rasterize_backward", "interpolate_backward", "InterpolateGrads",
+    "Topology", "antialias", "antialias_backward",
 ]

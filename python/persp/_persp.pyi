@@ -290,6 +290,7 @@ def save(path: str, arrays: Dict[str, npt.NDArray[Any]], several: bool) -> None:
 
 def cli_main(argv: List[str]) -> int: ...
 def stream_fill(buf: npt.NDArray[np.uint8], value: int, threads: int) -> None: ...
+<<<<<<< HEAD
 
 # --- texture gradients (wrapped by persp/texture_grad.py) ---
 
@@ -311,3 +312,34 @@ def texture_backward(
     Optional[npt.NDArray[np.float64]],
     Optional[npt.NDArray[np.float64]],
 ]: ...
+=======
+# --- antialiasing (wrapped by persp/antialias.py) ---
+
+class Topology:
+    """The edge table of a triangle list; see `persp.Topology` for the documented wrapper."""
+
+    def __init__(self, tri: npt.NDArray[np.integer]) -> None: ...
+    @property
+    def triangle_count(self) -> int: ...
+    @property
+    def edge_count(self) -> int: ...
+    def edges(self) -> npt.NDArray[np.int64]: ...
+
+def antialias(
+    color: npt.NDArray[np.floating],
+    frags: Fragments,
+    pos: npt.NDArray[np.floating],
+    tri: npt.NDArray[np.integer],
+    topology: Optional[Topology],
+    threads: Optional[int],
+) -> npt.NDArray[np.floating]: ...
+def antialias_backward(
+    grad_out: npt.NDArray[np.floating],
+    color: npt.NDArray[np.floating],
+    frags: Fragments,
+    pos: npt.NDArray[np.floating],
+    tri: npt.NDArray[np.integer],
+    topology: Optional[Topology],
+    threads: Optional[int],
+) -> Tuple[npt.NDArray[np.floating], npt.NDArray[np.floating]]: ...
+>>>>>>> 1a82ce3 (antialias: core op (Topology, forward, backward), Python bindings and wrapper (untested draft))

@@ -28,6 +28,7 @@
 //! # Ok::<(), persp_core::Error>(())
 //! ```
 
+pub mod antialias;
 pub mod bin_entry;
 pub mod binning;
 pub mod camera;

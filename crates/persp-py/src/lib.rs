@@ -10,6 +10,7 @@
 //! | [`texture_grad`] | `persp_core::grad::texture`: `texture_backward` |
 //! | [`grad`] | `persp_core::grad`: `rasterize_backward`, `interpolate_backward` |
 //! | [`lines`] | `persp_core::lines` |
+//! | [`antialias`] | `persp_core::antialias`: `Topology`, `antialias`, `antialias_backward` |
 //! | [`camera`] | the camera model |
 //! | [`io`] | `persp_io`: loading, meshes, rendering, saving |
 //! | [`tools`] | the command line and the benchmark's write floor |
@@ -17,6 +18,7 @@
 //! Shared by them: [`convert`] (numpy arrays in and out, the index-dtype dispatch), [`errors`]
 //! (every Python exception) and [`pool`] (the recycled memory of the planes plain calls return).
 
+mod antialias;
 mod camera;
 mod convert;
 mod errors;
@@ -43,6 +45,7 @@ fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     texture::register(m)?;
     texture_grad::register(m)?;
     grad::register(m)?;
+    antialias::register(m)?;
     io::register(m)?;
     tools::register(m)?;
     Ok(())

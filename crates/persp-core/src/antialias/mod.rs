@@ -127,7 +127,7 @@ impl<'a> Scene<'a> {
                 topo.check(&tri)?;
                 Cow::Borrowed(topo)
             }
-            None => Cow::Owned(Topology::new(&tri)?),
+            None => Cow::Owned(Topology::new(&tri[..])?),
         };
         let clip: Vec<[f64; 3]> = pos.par_iter().map(|p| [p[0].to_f64(), p[1].to_f64(), p[3].to_f64()]).collect();
         let viewport = rasterized.viewport;

@@ -176,9 +176,9 @@ def test_gradient_descent_fits_a_triangle_to_a_target_silhouette():
     assert start < 0.8 and final > 0.99, (start, final)
 
 
-def sphere_scene(shape):
+def sphere_scene(shape, n_lat=24, n_lon=48):
     """A closed (welded) UV sphere in perspective, off-centre."""
-    p, _, _, tri = uv_sphere(24, 48)
+    p, _, _, tri = uv_sphere(n_lat, n_lon)
     p, inverse = np.unique(np.round(p, 5), axis=0, return_inverse=True)
     tri = inverse.reshape(-1)[tri]
     # A perspective camera 3 units away, the sphere off-centre.
@@ -211,9 +211,11 @@ def test_identical_bytes_at_every_thread_count_and_run():
 
 def test_only_silhouettes_blend_on_a_closed_mesh():
     # The sphere's interior edges are no silhouettes (the fold test): with a different colour per
-    # triangle, only pixels next to the outline change.
-    shape = (90, 120)
-    pos, tri = sphere_scene(shape)
+    # triangle, only pixels next to the outline change. (Coarse triangles: the method examines the
+    # edges of the occluding pixel's own triangle only, so an outline edge of a sliver that covers
+    # no pixel centre is not antialiased.)
+    shape = (180, 240)
+    pos, tri = sphere_scene(shape, 12, 24)
     frags = persp.rasterize(pos, tri, shape)
     covered = frags.tri_id >= 0
     color = flat_image(frags, np.random.default_rng(1).random((len(tri), 3)), [0, 0, 0])
@@ -223,7 +225,7 @@ def test_only_silhouettes_blend_on_a_closed_mesh():
     for axis in (0, 1):
         for shift in (1, -1):
             interior &= np.roll(covered, shift, axis)
-    assert changed.sum() > 40 and not np.any(changed & interior)
+    assert changed.sum() > 200 and not np.any(changed & interior)
 
 
 def test_topology_is_a_sorted_edge_table():

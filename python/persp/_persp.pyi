@@ -28,6 +28,9 @@ __all__ = [
     "texture",
     "texture_fragments",
     "texture_backward",
+    "Topology",
+    "antialias",
+    "antialias_backward",
     "Mesh",
     "RenderOptions",
     "load_mesh",
@@ -290,7 +293,6 @@ def save(path: str, arrays: Dict[str, npt.NDArray[Any]], several: bool) -> None:
 
 def cli_main(argv: List[str]) -> int: ...
 def stream_fill(buf: npt.NDArray[np.uint8], value: int, threads: int) -> None: ...
-<<<<<<< HEAD
 
 # --- texture gradients (wrapped by persp/texture_grad.py) ---
 
@@ -312,13 +314,14 @@ def texture_backward(
     Optional[npt.NDArray[np.float64]],
     Optional[npt.NDArray[np.float64]],
 ]: ...
-=======
+
 # --- antialiasing (wrapped by persp/antialias.py) ---
 
+@final
 class Topology:
-    """The edge table of a triangle list; see `persp.Topology` for the documented wrapper."""
+    """The edge table of a triangle list (`persp.Topology` wraps it)."""
 
-    def __init__(self, tri: npt.NDArray[np.integer]) -> None: ...
+    def __new__(cls, tri: npt.NDArray[np.integer[Any]]) -> "Topology": ...
     @property
     def triangle_count(self) -> int: ...
     @property
@@ -326,20 +329,19 @@ class Topology:
     def edges(self) -> npt.NDArray[np.int64]: ...
 
 def antialias(
-    color: npt.NDArray[np.floating],
+    color: npt.NDArray[np.floating[Any]],
     frags: Fragments,
-    pos: npt.NDArray[np.floating],
-    tri: npt.NDArray[np.integer],
+    pos: npt.NDArray[np.floating[Any]],
+    tri: npt.NDArray[np.integer[Any]],
     topology: Optional[Topology],
     threads: Optional[int],
-) -> npt.NDArray[np.floating]: ...
+) -> npt.NDArray[np.floating[Any]]: ...
 def antialias_backward(
-    grad_out: npt.NDArray[np.floating],
-    color: npt.NDArray[np.floating],
+    grad_out: npt.NDArray[np.floating[Any]],
+    color: npt.NDArray[np.floating[Any]],
     frags: Fragments,
-    pos: npt.NDArray[np.floating],
-    tri: npt.NDArray[np.integer],
+    pos: npt.NDArray[np.floating[Any]],
+    tri: npt.NDArray[np.integer[Any]],
     topology: Optional[Topology],
     threads: Optional[int],
-) -> Tuple[npt.NDArray[np.floating], npt.NDArray[np.floating]]: ...
->>>>>>> 1a82ce3 (antialias: core op (Topology, forward, backward), Python bindings and wrapper (untested draft))
+) -> Tuple[npt.NDArray[np.floating[Any]], npt.NDArray[np.floating[Any]]]: ...

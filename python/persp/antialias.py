@@ -5,12 +5,20 @@ Where two 4-neighbour pixels see different triangles, the silhouette edge of the
 wrong side of the crossing is blended toward its neighbour by the distance from the crossing to
 the pixel boundary (docs/gradients.md, "Antialias"). The backward pass differentiates that blend
 with respect to the colours and to the clip-space positions of the edge's vertices, which is what
-makes silhouettes learnable::
+makes silhouettes learnable:
 
-    frags = persp.rasterize(pos, tri, (H, W))
-    topo = persp.Topology(tri)                          # the edge table, built once
-    image = persp.antialias(color, frags, pos, tri, topology=topo)
-    grad_color, grad_pos = persp.antialias_backward(grad_image, color, frags, pos, tri, topology=topo)
+>>> import numpy as np, persp
+>>> pos = np.array([[-0.9, -0.8, 0, 1], [0.7, -0.9, 0, 1], [-0.6, 0.9, 0, 1]], np.float32)
+>>> tri = np.array([[0, 1, 2]])
+>>> frags = persp.rasterize(pos, tri, (32, 32))
+>>> color = (frags.tri_id >= 0).astype(np.float32)       # white on black
+>>> topo = persp.Topology(tri)                            # the edge table, built once
+>>> image = persp.antialias(color, frags, pos, tri, topology=topo)
+>>> bool(np.any((image > 0) & (image < 1)))               # the edges are blended
+True
+>>> grad_color, grad_pos = persp.antialias_backward(np.ones_like(image), color, frags, pos, tri, topo)
+>>> grad_pos.shape, bool(np.any(grad_pos[:, :2] != 0))    # d sum(image) / d pos: the area grows
+((3, 4), True)
 
 Both are the same bytes for every thread count and every run.
 """
@@ -75,7 +83,7 @@ def _color(value: Any, name: str, dtype: Optional[np.dtype] = None) -> Tuple[np.
         raise ValueError(f"{name}: expected an (H, W, C) or (H, W) image, got shape {arr.shape}")
     if dtype is None:
         dtype = np.float64 if arr.dtype == np.float64 else np.float32
-    return np.ascontiguousarray(arr, dtype=dtype), flat
+    return _convert.native(arr, dtype), flat
 
 
 def _pos(value: Any) -> np.ndarray:
@@ -83,7 +91,7 @@ def _pos(value: Any) -> np.ndarray:
     arr = _convert._asarray(value, "pos")
     if arr.ndim != 2 or arr.shape[1] != 4:
         raise ValueError(f"pos: expected an (N, 4) array, got shape {arr.shape}")
-    return np.ascontiguousarray(arr, dtype=np.float64 if arr.dtype == np.float64 else np.float32)
+    return _convert.native(arr, np.float64 if arr.dtype == np.float64 else np.float32)
 
 
 def _common(frags: Any, topology: Any) -> Any:

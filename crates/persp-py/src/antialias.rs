@@ -2,16 +2,14 @@
 //! coerced in `python/persp/antialias.py` (colours and upstream gradients share one float dtype,
 //! positions are float32 or float64); here shapes are checked again, naming the argument.
 
-use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
+use numpy::{PyArray2, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
 use persp_core::antialias::{Real, Silhouettes};
 use persp_core::{FragmentsRef, VertexIndex};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::convert::rows;
-use crate::errors::to_py;
-use crate::raster::{Fragments, Indices};
+use crate::convert::{Indices, rows, to_numpy, with_index_rows};
+use crate::errors::{self, to_py};
+use crate::fragments::Fragments;
 
 /// The edge table of a triangle list (`persp_core::antialias::Topology`), built once.
 #[pyclass(frozen, name = "Topology", module = "persp._persp")]
@@ -23,17 +21,7 @@ pub struct Topology {
 impl Topology {
     #[new]
     fn new(py: Python<'_>, tri: Indices<'_>) -> PyResult<Self> {
-        let inner = match &tri {
-            Indices::I32(t) => {
-                let t = rows::<i32, 3>(t, "tri")?;
-                py.detach(|| persp_core::antialias::Topology::new(t))
-            }
-            Indices::I64(t) => {
-                let t = rows::<i64, 3>(t, "tri")?;
-                py.detach(|| persp_core::antialias::Topology::new(t))
-            }
-        }
-        .map_err(to_py)?;
+        let inner = with_index_rows!(&tri, "tri", 3, |t| py.detach(|| persp_core::antialias::Topology::new(t))).map_err(to_py)?;
         Ok(Topology { inner })
     }
 
@@ -50,8 +38,7 @@ impl Topology {
     /// `(E, 2)` int64: every distinct edge as (min, max) vertex ids, sorted.
     fn edges<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
         let flat: Vec<i64> = (0..self.inner.edge_count()).flat_map(|e| self.inner.edge(e).map(i64::from)).collect();
-        let arr = Array2::from_shape_vec((self.inner.edge_count(), 2), flat).map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok(arr.into_pyarray(py))
+        to_numpy(py, (self.inner.edge_count(), 2), flat)
     }
 }
 
@@ -70,20 +57,17 @@ pub enum Positions<'py> {
 }
 
 fn pixels<'a, T: numpy::Element>(arr: &'a PyReadonlyArray3<'_, T>, arg: &str) -> PyResult<&'a [T]> {
-    arr.as_slice().map_err(|_| PyValueError::new_err(format!("{arg}: expected a C-contiguous array")))
+    arr.as_slice().map_err(|_| errors::not_contiguous(arg))
 }
 
 /// An `(H, W, C)` numpy array of `values`.
 fn image<'py, T: numpy::Element>(py: Python<'py>, shape: (usize, usize, usize), values: Vec<T>) -> PyResult<Bound<'py, PyAny>> {
-    let arr = Array3::from_shape_vec(shape, values).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    Ok(arr.into_pyarray(py).into_any())
+    Ok(to_numpy(py, shape, values)?.into_any())
 }
 
 /// An `(N, 4)` numpy array of `values`.
 fn vectors<'py, T: numpy::Element>(py: Python<'py>, values: Vec<[T; 4]>) -> PyResult<Bound<'py, PyAny>> {
-    let n = values.len();
-    let arr = Array2::from_shape_vec((n, 4), values.into_flattened()).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    Ok(arr.into_pyarray(py).into_any())
+    Ok(to_numpy(py, (values.len(), 4), values.into_flattened())?.into_any())
 }
 
 /// Runs `f` on the borrowed inputs with the GIL released, after checking that the image of
@@ -97,17 +81,13 @@ fn with_input<'py, R: Send>(
     topology: Option<&Topology>,
     f: impl FnOnce(Input<'_>) -> persp_core::Result<R> + Send,
 ) -> PyResult<R> {
-    let frags_ref = frags.borrow();
-    let res = frags_ref.res();
+    let res = Fragments::res_of(frags, "frags")?;
     if (shape.0, shape.1) != (res.height(), res.width()) {
-        return Err(PyValueError::new_err(format!(
-            "color: expected an ({}, {}, C) image, the resolution of frags, got shape {shape:?}",
-            res.height(),
-            res.width()
-        )));
+        let msg = format!("expected an ({}, {}, C) image, the resolution of frags, got shape {shape:?}", res.height(), res.width());
+        return Err(errors::value("color", msg));
     }
     let depth = frags.getattr("depth")?.extract::<PyReadonlyArray2<'py, f32>>()?;
-    let depth = depth.as_slice().map_err(|_| PyValueError::new_err("frags.depth must stay C-contiguous"))?;
+    let depth = depth.as_slice().map_err(|_| errors::value("frags.depth", "must stay C-contiguous"))?;
     let pos = match pos {
         Positions::F32(p) => Pos::F32(rows::<f32, 4>(p, "pos")?),
         Positions::F64(p) => Pos::F64(rows::<f64, 4>(p, "pos")?),
@@ -117,7 +97,7 @@ fn with_input<'py, R: Send>(
         Indices::I64(t) => Tri::I64(rows::<i64, 3>(t, "tri")?),
     };
     let topology = topology.map(|t| &t.inner);
-    frags_ref.with_view(py, |view| py.detach(|| f(Input { view, depth, pos, tri, topology })).map_err(to_py))
+    Fragments::with_view(frags, "frags", |view| py.detach(|| f(Input { view, depth, pos, tri, topology })).map_err(to_py))
 }
 
 enum Pos<'a> {
@@ -239,7 +219,7 @@ pub fn antialias_backward<'py>(
             let (gc, gp) = with_input(py, &frags, shape, &pos, &tri, topology, |i| backward(i, c, g, shape.2, threads))?;
             (image(py, shape, gc)?, gp)
         }
-        _ => return Err(PyValueError::new_err("grad_out: expected the dtype of color")),
+        _ => return Err(errors::value("grad_out", "expected the dtype of color")),
     };
     let grad_pos = match grad_pos {
         PosGrad::F32(v) => vectors(py, v)?,
@@ -256,7 +236,7 @@ fn dims<T: numpy::Element>(arr: &PyReadonlyArray3<'_, T>) -> (usize, usize, usiz
 /// The shape of `color`, which `grad_out` must have too.
 fn same_shape<T: numpy::Element>(color: &PyReadonlyArray3<'_, T>, grad: &PyReadonlyArray3<'_, T>) -> PyResult<(usize, usize, usize)> {
     if color.shape() != grad.shape() {
-        return Err(PyValueError::new_err(format!("grad_out: expected the shape of color {:?}, got {:?}", color.shape(), grad.shape())));
+        return Err(errors::value("grad_out", format!("expected the shape of color {:?}, got {:?}", color.shape(), grad.shape())));
     }
     Ok(dims(color))
 }

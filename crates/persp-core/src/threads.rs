@@ -1,7 +1,8 @@
 //! Worker threads: all cores by default, `PERSP_NUM_THREADS` or an explicit count otherwise.
-//! Pools are built once per count and kept, so a call does not pay for spawning threads.
+//! Pools are built once per count and kept, so a call does not pay for spawning threads; only the
+//! [`POOL_CACHE`] most recently used counts are kept, so sweeping `threads=` does not pile up threads.
 
-use std::collections::HashMap;
+use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::error::{Error, Result};
@@ -32,12 +33,20 @@ pub fn thread_count(explicit: Option<usize>) -> Result<usize> {
     }
 }
 
+/// How many pools (distinct thread counts) are kept: the least recently used one beyond this is
+/// dropped, its threads exiting once the calls still holding it finish, so at most this many pools'
+/// threads stay alive between calls.
+pub const POOL_CACHE: usize = 4;
+
 /// A shared pool of exactly `n` threads.
 pub fn pool(n: usize) -> Result<Arc<rayon::ThreadPool>> {
-    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
+    // Most recently used first; a short list, so a linear search is the cheapest lookup.
+    static POOLS: OnceLock<Mutex<VecDeque<(usize, Arc<rayon::ThreadPool>)>>> = OnceLock::new();
     let mut pools = POOLS.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(pool) = pools.get(&n) {
-        return Ok(pool.clone());
+    if let Some(entry) = pools.iter().position(|(count, _)| *count == n).and_then(|i| pools.remove(i)) {
+        let pool = entry.1.clone();
+        pools.push_front(entry);
+        return Ok(pool);
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(n)
@@ -45,7 +54,8 @@ pub fn pool(n: usize) -> Result<Arc<rayon::ThreadPool>> {
         .build()
         .map_err(|e| Error::argument("threads", format!("could not start {n} threads: {e}")))?;
     let pool = Arc::new(pool);
-    pools.insert(n, pool.clone());
+    pools.truncate(POOL_CACHE - 1);
+    pools.push_front((n, pool.clone()));
     Ok(pool)
 }
 

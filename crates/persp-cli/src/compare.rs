@@ -60,11 +60,8 @@ pub fn run(args: Args) -> Result<()> {
     let filter = args.filter.parse::<Filter>()?;
     let (width, height) = args.size;
     let res = Resolution::new(height as i64, width as i64)?;
-    let Scene { clip, tri, uv, tex } = if args.scene == "plane" {
-        plane(width as f32 / height as f32)?
-    } else {
-        mesh_file(&args.scene, res)?
-    };
+    let Scene { clip, tri, uv, tex } =
+        if args.scene == "plane" { plane(width as f32 / height as f32)? } else { mesh_file(&args.scene, res)? };
     let frags = rasterize(&ClipMesh::new(&clip, &tri)?, res, &RasterOptions { threads: args.threads, ..Default::default() })?;
     let sampler = Sampler { filter, ..Default::default() };
     let mut figure = Rgb8::new(3 * width + BAR_COLUMN, TITLE_BAND + height + FOOTER_BAND, BACKGROUND);

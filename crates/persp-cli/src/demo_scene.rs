@@ -81,12 +81,7 @@ pub fn build(aspect: f32) -> Scene {
     let mut b = Builder::default();
     let (near_z, far_z, half_x) = (0.5, -60.0, 16.0);
     b.quad(
-        [
-            Vec3::new(-half_x, 0.0, near_z),
-            Vec3::new(half_x, 0.0, near_z),
-            Vec3::new(half_x, 0.0, far_z),
-            Vec3::new(-half_x, 0.0, far_z),
-        ],
+        [Vec3::new(-half_x, 0.0, near_z), Vec3::new(half_x, 0.0, near_z), Vec3::new(half_x, 0.0, far_z), Vec3::new(-half_x, 0.0, far_z)],
         Vec3::ONE,
         true,
     );

@@ -37,7 +37,12 @@ pub fn run(args: Args) -> Result<()> {
         let used = mesh.material_ids().iter().filter(|&&id| id as usize == i).count();
         let [r, g, b, a] = m.diffuse;
         let texture = match (&m.texture_path, &m.texture) {
-            (_, Some(t)) => format!(", texture {} ({} x {})", m.texture_path.as_ref().map_or("embedded".into(), |p| p.display().to_string()), t.width, t.height),
+            (_, Some(t)) => format!(
+                ", texture {} ({} x {})",
+                m.texture_path.as_ref().map_or("embedded".into(), |p| p.display().to_string()),
+                t.width,
+                t.height
+            ),
             (Some(p), None) => format!(", texture {} MISSING", p.display()),
             (None, None) => String::new(),
         };

@@ -108,13 +108,21 @@ fn parse_vec3(s: &str) -> Result<DVec3, String> {
 
 /// `K` comma-separated numbers.
 fn parse_numbers<const K: usize>(s: &str) -> Result<[f64; K], String> {
-    let v: Vec<f64> = s.split(',').map(|p| p.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| format!("expected {K} comma-separated numbers, got {s:?}"))?;
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("expected {K} comma-separated numbers, got {s:?}"))?;
     v.try_into().map_err(|v: Vec<f64>| format!("expected {K} comma-separated numbers, got {}", v.len()))
 }
 
 /// 12 (3x4) or 16 (4x4) row-major numbers.
 fn parse_extrinsics(s: &str) -> Result<DMat4, String> {
-    let v: Vec<f64> = s.split(',').map(|p| p.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| format!("expected 12 or 16 comma-separated numbers, got {s:?}"))?;
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("expected 12 or 16 comma-separated numbers, got {s:?}"))?;
     match v.len() {
         12 => Ok(views::rigid([[v[0], v[1], v[2]], [v[4], v[5], v[6]], [v[8], v[9], v[10]]], [v[3], v[7], v[11]])),
         16 => Ok(DMat4::from_cols_slice(&v).transpose()),
@@ -243,7 +251,8 @@ mod tests {
 
 /// Parses `r,g,b` with components in 0..1.
 fn parse_rgb(s: &str) -> Result<[f32; 3], String> {
-    let parts: Vec<f32> = s.split(',').map(|p| p.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| format!("expected r,g,b, got {s:?}"))?;
+    let parts: Vec<f32> =
+        s.split(',').map(|p| p.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| format!("expected r,g,b, got {s:?}"))?;
     match parts[..] {
         [r, g, b] if [r, g, b].iter().all(|c| (0.0..=1.0).contains(c)) => Ok([r, g, b]),
         _ => Err(format!("expected three components in 0..1 as r,g,b, got {s:?}")),

@@ -20,7 +20,10 @@ fn grid(n: usize) -> (Vec<[f32; 4]>, Vec<[u32; 3]>) {
     }
     let s = (n + 1) as u32;
     let tri = (0..n as u32)
-        .flat_map(|i| (0..n as u32).flat_map(move |j| [[i * s + j, i * s + j + 1, (i + 1) * s + j + 1], [i * s + j, (i + 1) * s + j + 1, (i + 1) * s + j]]))
+        .flat_map(|i| {
+            (0..n as u32)
+                .flat_map(move |j| [[i * s + j, i * s + j + 1, (i + 1) * s + j + 1], [i * s + j, (i + 1) * s + j + 1, (i + 1) * s + j]])
+        })
         .collect();
     (pos, tri)
 }
@@ -68,7 +71,8 @@ fn stages(c: &mut Criterion) {
     let uv = [[0.0, 0.0], [4.0, 0.0], [4.0, 40.0], [0.0, 40.0]];
     let mesh = ClipMesh::new(&pos, &tri).unwrap();
     let frags = rasterize(&mesh, res, &opts).unwrap();
-    let texels: Vec<u8> = (0..1024 * 1024).flat_map(|i| if (i % 1024 / 64 + i / 1024 / 64) % 2 == 0 { [230u8; 4] } else { [20; 4] }).collect();
+    let texels: Vec<u8> =
+        (0..1024 * 1024).flat_map(|i| if (i % 1024 / 64 + i / 1024 / 64) % 2 == 0 { [230u8; 4] } else { [20; 4] }).collect();
     let tex = Texture::from_u8(&texels, 1024, 1024, 4, ColorSpace::Srgb).unwrap();
     let mut out = vec![0.0; res.pixels() * 4];
     group.bench_function("texture_fragments: trilinear RGBA 1024^2, ground plane, 1080p", |b| {

@@ -84,7 +84,12 @@ fn main() -> persp_core::Result<()> {
         let t_interp = time(|| drop(run().unwrap()));
         let pairs = |v: &[f32]| v.as_chunks::<2>().0.to_vec();
         let (uv_px, dx, dy) = (pairs(&out.values), pairs(&out.d_dx), pairs(&out.d_dy));
-        println!("{threads} thread(s): rasterize {}, uv + derivatives {} ({covered} of {} pixels on the plane)", ms(t_raster), ms(t_interp), res.pixels());
+        println!(
+            "{threads} thread(s): rasterize {}, uv + derivatives {} ({covered} of {} pixels on the plane)",
+            ms(t_raster),
+            ms(t_interp),
+            res.pixels()
+        );
         for filter in [Filter::Trilinear, Filter::Anisotropic] {
             let sampler = Sampler { filter, ..Default::default() };
             let t_sample = time(|| drop(sample(&tex, &uv_px, Some((&dx, &dy)), &sampler, Some(threads)).unwrap()));
@@ -92,7 +97,9 @@ fn main() -> persp_core::Result<()> {
             let fused = || texture_fragments(&tex, frags.view(), &tri, uv.as_chunks::<2>().0, &sampler, Some(threads));
             let t_fused = time(|| drop(fused().unwrap()));
             let mut out = fused()?;
-            let t_into = time(|| texture_fragments_into(&tex, frags.view(), &tri, uv.as_chunks::<2>().0, &sampler, Some(threads), &mut out).unwrap());
+            let t_into = time(|| {
+                texture_fragments_into(&tex, frags.view(), &tri, uv.as_chunks::<2>().0, &sampler, Some(threads), &mut out).unwrap()
+            });
             println!(
                 "  texture_fragments {filter:?} (uv, derivatives and sampling in one pass): {}, into a reused buffer {}; frame {:.1} ms",
                 ms(t_fused),

@@ -91,7 +91,12 @@ fn main() {
                 threads::parallel_fill(&mut buf, 7, threads).unwrap();
                 best = best.min(t0.elapsed().as_secs_f64());
             }
-            println!("floor: {} MB streaming write, {threads}T: {:.2} ms ({:.1} GB/s)", buf.len() / 1_000_000, best * 1e3, buf.len() as f64 / best / 1e9);
+            println!(
+                "floor: {} MB streaming write, {threads}T: {:.2} ms ({:.1} GB/s)",
+                buf.len() / 1_000_000,
+                best * 1e3,
+                buf.len() as f64 / best / 1e9
+            );
         }
     }
     let (pos, tri) = full(16.0 / 9.0);

@@ -33,30 +33,11 @@ use crate::input::Resolution;
 pub enum Projection {
     /// `gluPerspective`: vertical field of view in degrees, `aspect = width / height` (`None`:
     /// the rendered image's).
-    Perspective {
-        fov_y_deg: f64,
-        aspect: Option<f64>,
-        near: f64,
-        far: f64,
-    },
+    Perspective { fov_y_deg: f64, aspect: Option<f64>, near: f64, far: f64 },
     /// Parallel projection of a view `height` world units tall, centered on the view axis.
-    Orthographic {
-        height: f64,
-        aspect: Option<f64>,
-        near: f64,
-        far: f64,
-    },
+    Orthographic { height: f64, aspect: Option<f64>, near: f64, far: f64 },
     /// OpenCV intrinsics in pixels for an image of `width x height` (module doc).
-    Pinhole {
-        fx: f64,
-        fy: f64,
-        cx: f64,
-        cy: f64,
-        width: usize,
-        height: usize,
-        near: f64,
-        far: f64,
-    },
+    Pinhole { fx: f64, fy: f64, cx: f64, cy: f64, width: usize, height: usize, near: f64, far: f64 },
 }
 
 impl Projection {
@@ -72,107 +53,48 @@ impl Projection {
         if !(fov_y_deg > 0.0 && fov_y_deg < 180.0) {
             return Err(Error::argument(
                 "fov",
-                format!(
-                    "expected a vertical field of view strictly between 0 and 180 degrees, got {fov_y_deg}"
-                ),
+                format!("expected a vertical field of view strictly between 0 and 180 degrees, got {fov_y_deg}"),
             ));
         }
         check_depth_range(near, far, true)?;
-        Ok(Projection::Perspective {
-            fov_y_deg,
-            aspect: None,
-            near,
-            far,
-        })
+        Ok(Projection::Perspective { fov_y_deg, aspect: None, near, far })
     }
 
     /// A parallel projection `height` world units tall.
     pub fn orthographic(height: f64, near: f64, far: f64) -> Result<Self> {
         if !(height > 0.0 && height.is_finite()) {
-            return Err(Error::argument(
-                "height",
-                format!("expected a positive view height, got {height}"),
-            ));
+            return Err(Error::argument("height", format!("expected a positive view height, got {height}")));
         }
         check_depth_range(near, far, false)?;
-        Ok(Projection::Orthographic {
-            height,
-            aspect: None,
-            near,
-            far,
-        })
+        Ok(Projection::Orthographic { height, aspect: None, near, far })
     }
 
     /// OpenCV pinhole intrinsics (see the module doc for the conversion).
-    pub fn pinhole(
-        fx: f64,
-        fy: f64,
-        cx: f64,
-        cy: f64,
-        width: usize,
-        height: usize,
-        near: f64,
-        far: f64,
-    ) -> Result<Self> {
+    pub fn pinhole(fx: f64, fy: f64, cx: f64, cy: f64, width: usize, height: usize, near: f64, far: f64) -> Result<Self> {
         for (arg, v) in [("fx", fx), ("fy", fy)] {
             if !(v > 0.0 && v.is_finite()) {
-                return Err(Error::argument(
-                    arg,
-                    format!("expected a positive focal length in pixels, got {v}"),
-                ));
+                return Err(Error::argument(arg, format!("expected a positive focal length in pixels, got {v}")));
             }
         }
         for (arg, v) in [("cx", cx), ("cy", cy)] {
             if !v.is_finite() {
-                return Err(Error::argument(
-                    arg,
-                    format!("expected a finite principal point, got {v}"),
-                ));
+                return Err(Error::argument(arg, format!("expected a finite principal point, got {v}")));
             }
         }
         Resolution::new(height as i64, width as i64)?;
         check_depth_range(near, far, true)?;
-        Ok(Projection::Pinhole {
-            fx,
-            fy,
-            cx,
-            cy,
-            width,
-            height,
-            near,
-            far,
-        })
+        Ok(Projection::Pinhole { fx, fy, cx, cy, width, height, near, far })
     }
 
     /// Fixes the aspect ratio (`width / height`) instead of taking the image's. No effect on
     /// pinhole projections, whose image size is part of the intrinsics.
     pub fn with_aspect(self, aspect: f64) -> Result<Self> {
         if !(aspect > 0.0 && aspect.is_finite()) {
-            return Err(Error::argument(
-                "aspect",
-                format!("expected a positive width / height ratio, got {aspect}"),
-            ));
+            return Err(Error::argument("aspect", format!("expected a positive width / height ratio, got {aspect}")));
         }
         Ok(match self {
-            Projection::Perspective {
-                fov_y_deg,
-                near,
-                far,
-                ..
-            } => Projection::Perspective {
-                fov_y_deg,
-                aspect: Some(aspect),
-                near,
-                far,
-            },
-            Projection::Orthographic {
-                height, near, far, ..
-            } => Projection::Orthographic {
-                height,
-                aspect: Some(aspect),
-                near,
-                far,
-            },
+            Projection::Perspective { fov_y_deg, near, far, .. } => Projection::Perspective { fov_y_deg, aspect: Some(aspect), near, far },
+            Projection::Orthographic { height, near, far, .. } => Projection::Orthographic { height, aspect: Some(aspect), near, far },
             pinhole => pinhole,
         })
     }
@@ -182,49 +104,23 @@ impl Projection {
     pub fn matrix(&self, image: Option<Resolution>) -> Result<DMat4> {
         let aspect = |a: Option<f64>| -> Result<f64> {
             a.or(image.map(|r| r.width() as f64 / r.height() as f64))
-                .ok_or_else(|| {
-                    Error::argument(
-                        "aspect",
-                        "the camera has no aspect ratio: give one, or the image size",
-                    )
-                })
+                .ok_or_else(|| Error::argument("aspect", "the camera has no aspect ratio: give one, or the image size"))
         };
         Ok(match *self {
-            Projection::Perspective {
-                fov_y_deg,
-                aspect: a,
-                near,
-                far,
-            } => opengl::perspective(fov_y_deg.to_radians(), aspect(a)?, near, far),
-            Projection::Orthographic {
-                height,
-                aspect: a,
-                near,
-                far,
-            } => {
+            Projection::Perspective { fov_y_deg, aspect: a, near, far } => {
+                opengl::perspective(fov_y_deg.to_radians(), aspect(a)?, near, far)
+            }
+            Projection::Orthographic { height, aspect: a, near, far } => {
                 let (hh, hw) = (0.5 * height, 0.5 * height * aspect(a)?);
                 opengl::orthographic(-hw, hw, -hh, hh, near, far)
             }
-            Projection::Pinhole {
-                fx,
-                fy,
-                cx,
-                cy,
-                width,
-                height,
-                near,
-                far,
-            } => {
+            Projection::Pinhole { fx, fy, cx, cy, width, height, near, far } => {
                 if let Some(r) = image
                     && (r.width(), r.height()) != (width, height)
                 {
                     return Err(Error::argument(
                         "size",
-                        format!(
-                            "the intrinsics are for {width} x {height} pixels, but the image is {} x {}",
-                            r.width(),
-                            r.height()
-                        ),
+                        format!("the intrinsics are for {width} x {height} pixels, but the image is {} x {}", r.width(), r.height()),
                     ));
                 }
                 let (w, h) = (width as f64, height as f64);
@@ -254,15 +150,8 @@ impl Projection {
 fn check_depth_range(near: f64, far: f64, perspective: bool) -> Result<()> {
     let ok = near.is_finite() && far.is_finite() && near < far && (!perspective || near > 0.0);
     if !ok {
-        let need = if perspective {
-            "0 < near < far"
-        } else {
-            "near < far"
-        };
-        return Err(Error::argument(
-            "near",
-            format!("expected {need}, got near = {near}, far = {far}"),
-        ));
+        let need = if perspective { "0 < near < far" } else { "near < far" };
+        return Err(Error::argument("near", format!("expected {need}, got near = {near}, far = {far}")));
     }
     Ok(())
 }
@@ -292,29 +181,17 @@ impl Camera {
     pub fn look_at(eye: DVec3, target: DVec3, up: DVec3, projection: Projection) -> Result<Camera> {
         for (arg, v) in [("eye", eye), ("target", target), ("up", up)] {
             if !v.is_finite() {
-                return Err(Error::argument(
-                    arg,
-                    format!("expected a finite 3-vector, got {v}"),
-                ));
+                return Err(Error::argument(arg, format!("expected a finite 3-vector, got {v}")));
             }
         }
         let dir = target - eye;
         if dir.length() == 0.0 {
-            return Err(Error::argument(
-                "target",
-                "the target is at the eye: no view direction",
-            ));
+            return Err(Error::argument("target", "the target is at the eye: no view direction"));
         }
         if dir.normalize().cross(up.normalize_or_zero()).length() < 1e-9 {
-            return Err(Error::argument(
-                "up",
-                format!("up {up} is parallel to the view direction {dir} (or zero)"),
-            ));
+            return Err(Error::argument("up", format!("up {up} is parallel to the view direction {dir} (or zero)")));
         }
-        Ok(Camera {
-            view: look_at_mat4(eye, target, up),
-            projection,
-        })
+        Ok(Camera { view: look_at_mat4(eye, target, up), projection })
     }
 
     /// An OpenCV camera: `world_to_camera` maps world points into OpenCV's camera frame
@@ -334,35 +211,18 @@ impl Camera {
     pub fn from_opencv(world_to_camera: DMat4, projection: Projection) -> Result<Camera> {
         check_rigid(&world_to_camera)?;
         let flip = DMat4::from_diagonal(DVec4::new(1.0, -1.0, -1.0, 1.0));
-        Ok(Camera {
-            view: flip * world_to_camera,
-            projection,
-        })
+        Ok(Camera { view: flip * world_to_camera, projection })
     }
 
     /// A camera looking at a sphere from `direction` (pointing from the center toward the eye),
     /// far enough that the whole sphere is in view for an image of `aspect`; near and far hug the
     /// sphere. An orthographic projection keeps its depth range re-centered on the sphere and
     /// gets the view height that fits it.
-    pub fn fit_sphere(
-        center: DVec3,
-        radius: f64,
-        direction: DVec3,
-        up: DVec3,
-        projection: Projection,
-        aspect: f64,
-    ) -> Result<Camera> {
-        let radius = if radius > 0.0 && radius.is_finite() {
-            radius
-        } else {
-            1.0
-        };
+    pub fn fit_sphere(center: DVec3, radius: f64, direction: DVec3, up: DVec3, projection: Projection, aspect: f64) -> Result<Camera> {
+        let radius = if radius > 0.0 && radius.is_finite() { radius } else { 1.0 };
         let dir = direction.normalize_or_zero();
         if dir == DVec3::ZERO {
-            return Err(Error::argument(
-                "direction",
-                "expected a non-zero view direction",
-            ));
+            return Err(Error::argument("direction", "expected a non-zero view direction"));
         }
         let (distance, projection) = match projection.fov_y() {
             Some(fov_y) => {
@@ -371,32 +231,10 @@ impl Camera {
                 let (near, far) = ((distance - radius) * 0.99, (distance + radius) * 1.01);
                 let near = near.max(distance * 1e-3);
                 let projection = match projection {
-                    Projection::Perspective {
-                        fov_y_deg, aspect, ..
-                    } => Projection::Perspective {
-                        fov_y_deg,
-                        aspect,
-                        near,
-                        far,
-                    },
-                    Projection::Pinhole {
-                        fx,
-                        fy,
-                        cx,
-                        cy,
-                        width,
-                        height,
-                        ..
-                    } => Projection::Pinhole {
-                        fx,
-                        fy,
-                        cx,
-                        cy,
-                        width,
-                        height,
-                        near,
-                        far,
-                    },
+                    Projection::Perspective { fov_y_deg, aspect, .. } => Projection::Perspective { fov_y_deg, aspect, near, far },
+                    Projection::Pinhole { fx, fy, cx, cy, width, height, .. } => {
+                        Projection::Pinhole { fx, fy, cx, cy, width, height, near, far }
+                    }
                     ortho => ortho,
                 };
                 (distance, projection)
@@ -409,22 +247,10 @@ impl Camera {
                     Projection::Orthographic { aspect, .. } => aspect,
                     _ => None,
                 };
-                (
-                    distance,
-                    Projection::Orthographic {
-                        height,
-                        aspect,
-                        near,
-                        far,
-                    },
-                )
+                (distance, Projection::Orthographic { height, aspect, near, far })
             }
         };
-        let up = if dir.cross(up.normalize_or_zero()).length() < 1e-6 {
-            dir.any_orthonormal_vector()
-        } else {
-            up
-        };
+        let up = if dir.cross(up.normalize_or_zero()).length() < 1e-6 { dir.any_orthonormal_vector() } else { up };
         Camera::look_at(center + dir * distance, center, up, projection)
     }
 
@@ -437,21 +263,9 @@ impl Camera {
     pub fn project(&self, points: &[[f32; 3]], image: Option<Resolution>) -> Result<Vec<[f32; 4]>> {
         let m = self.clip_from_world(image)?;
         if let Some(index) = points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
-            return Err(Error::NonFinite {
-                arg: "points",
-                what: "point",
-                index,
-                value: format!("{:?}", points[index]),
-            });
+            return Err(Error::NonFinite { arg: "points", what: "point", index, value: format!("{:?}", points[index]) });
         }
-        Ok(points
-            .iter()
-            .map(|p| {
-                (m * DVec4::new(p[0] as f64, p[1] as f64, p[2] as f64, 1.0))
-                    .as_vec4()
-                    .to_array()
-            })
-            .collect())
+        Ok(points.iter().map(|p| (m * DVec4::new(p[0] as f64, p[1] as f64, p[2] as f64, 1.0)).as_vec4().to_array()).collect())
     }
 
     /// The eye (camera center) in world space.
@@ -461,10 +275,7 @@ impl Camera {
 
     /// The world-space direction the camera looks along.
     pub fn forward(&self) -> DVec3 {
-        self.view
-            .inverse()
-            .transform_vector3(DVec3::NEG_Z)
-            .normalize()
+        self.view.inverse().transform_vector3(DVec3::NEG_Z).normalize()
     }
 
     pub fn is_orthographic(&self) -> bool {
@@ -477,16 +288,11 @@ impl Camera {
 fn check_rigid(m: &DMat4) -> Result<()> {
     let row3 = m.row(3);
     let r = glam::DMat3::from_mat4(*m);
-    let err = (r.transpose() * r - glam::DMat3::IDENTITY)
-        .to_cols_array()
-        .iter()
-        .fold(0.0f64, |a, v| a.max(v.abs()));
+    let err = (r.transpose() * r - glam::DMat3::IDENTITY).to_cols_array().iter().fold(0.0f64, |a, v| a.max(v.abs()));
     if !m.is_finite() || row3 != DVec4::W || err > 1e-6 || r.determinant() < 0.0 {
         return Err(Error::argument(
             "extrinsics",
-            format!(
-                "expected a rigid world-to-camera transform [R | t] (R orthonormal, det +1, last row 0 0 0 1), got {m}"
-            ),
+            format!("expected a rigid world-to-camera transform [R | t] (R orthonormal, det +1, last row 0 0 0 1), got {m}"),
         ));
     }
     Ok(())
@@ -525,30 +331,17 @@ mod tests {
             let m = cam.clip_from_world(None).unwrap();
             for j in 0..20 {
                 // Points in front of the camera: pick them in the camera frame, map back to world.
-                let pc = DVec3::new(
-                    -1.0 + 0.1 * j as f64,
-                    0.7 - 0.07 * j as f64,
-                    1.0 + 0.3 * j as f64,
-                );
+                let pc = DVec3::new(-1.0 + 0.1 * j as f64, 0.7 - 0.07 * j as f64, 1.0 + 0.3 * j as f64);
                 let pw = ext.inverse().transform_point3(pc);
                 let (u, v) = (fx * pc.x / pc.z + cx, fy * pc.y / pc.z + cy);
                 let (pu, pv) = opencv_pixel(ndc(&m, pw), w as f64, h as f64);
-                assert!(
-                    (pu - u).abs() < 1e-4 && (pv - v).abs() < 1e-4,
-                    "({pu}, {pv}) vs ({u}, {v})"
-                );
+                assert!((pu - u).abs() < 1e-4 && (pv - v).abs() < 1e-4, "({pu}, {pv}) vs ({u}, {v})");
                 // The f32 path of `project` stays within the same tolerance at this size.
                 let c = cam.project(&[pw.as_vec3().to_array()], None).unwrap()[0];
                 let n = DVec3::new(c[0] as f64 / c[3] as f64, c[1] as f64 / c[3] as f64, 0.0);
                 let (qu, qv) = opencv_pixel(n, w as f64, h as f64);
-                assert!(
-                    (qu - u).abs() < 1e-4 && (qv - v).abs() < 1e-4,
-                    "f32: ({qu}, {qv}) vs ({u}, {v})"
-                );
-                assert!(
-                    (c[3] as f64 - pc.z).abs() < 1e-5 * pc.z,
-                    "w is the OpenCV depth"
-                );
+                assert!((qu - u).abs() < 1e-4 && (qv - v).abs() < 1e-4, "f32: ({qu}, {qv}) vs ({u}, {v})");
+                assert!((c[3] as f64 - pc.z).abs() < 1e-5 * pc.z, "w is the OpenCV depth");
             }
         }
     }
@@ -558,40 +351,20 @@ mod tests {
         // A tiny triangle around the point the intrinsics put at (u, v) = (12, 8), the center
         // of pixel (row 8, col 12): the rasterizer must light that pixel and nothing else.
         let (fx, fy, cx, cy) = (40.0, 40.0, 15.5, 11.5);
-        let cam = Camera::from_opencv(
-            DMat4::IDENTITY,
-            Projection::pinhole(fx, fy, cx, cy, 32, 24, 0.1, 10.0).unwrap(),
-        )
-        .unwrap();
+        let cam = Camera::from_opencv(DMat4::IDENTITY, Projection::pinhole(fx, fy, cx, cy, 32, 24, 0.1, 10.0).unwrap()).unwrap();
         let z = 2.0;
-        let world = |u: f64, v: f64| {
-            [
-                ((u - cx) * z / fx) as f32,
-                ((v - cy) * z / fy) as f32,
-                z as f32,
-            ]
-        };
+        let world = |u: f64, v: f64| [((u - cx) * z / fx) as f32, ((v - cy) * z / fy) as f32, z as f32];
         let pts = [world(11.8, 8.2), world(12.3, 8.2), world(12.0, 7.7)];
         let clip = cam.project(&pts, None).unwrap();
         let res = Resolution::new(24, 32).unwrap();
-        let frags = rasterize(
-            &ClipMesh::new(&clip, &[[0u32, 1, 2]]).unwrap(),
-            res,
-            &RasterOptions::default(),
-        )
-        .unwrap();
-        let lit: Vec<usize> = (0..res.pixels())
-            .filter(|&p| frags.tri_id[p] == 0)
-            .collect();
+        let frags = rasterize(&ClipMesh::new(&clip, &[[0u32, 1, 2]]).unwrap(), res, &RasterOptions::default()).unwrap();
+        let lit: Vec<usize> = (0..res.pixels()).filter(|&p| frags.tri_id[p] == 0).collect();
         assert_eq!(lit, vec![8 * 32 + 12]);
     }
 
     #[test]
     fn look_at_perspective_matches_analytic_values() {
-        let proj = Projection::perspective(90.0, 1.0, 9.0)
-            .unwrap()
-            .with_aspect(2.0)
-            .unwrap();
+        let proj = Projection::perspective(90.0, 1.0, 9.0).unwrap().with_aspect(2.0).unwrap();
         let cam = Camera::look_at(DVec3::new(0.0, 0.0, 5.0), DVec3::ZERO, DVec3::Y, proj).unwrap();
         let m = cam.clip_from_world(None).unwrap();
         // tan(45 deg) = 1: at distance 5, y = 5 is the top edge; x = 1 is 1 / (5 * aspect).
@@ -599,14 +372,8 @@ mod tests {
         assert!((ndc(&m, DVec3::new(1.0, 0.0, 0.0)).x - 0.1).abs() < 1e-12);
         // World +x is image right, +y image up.
         assert!(ndc(&m, DVec3::X).x > 0.0 && ndc(&m, DVec3::Y).y > 0.0);
-        assert!(
-            (ndc(&m, DVec3::new(0.0, 0.0, 4.0)).z + 1.0).abs() < 1e-12,
-            "near plane at z/w = -1"
-        );
-        assert!(
-            (ndc(&m, DVec3::new(0.0, 0.0, -4.0)).z - 1.0).abs() < 1e-12,
-            "far plane at z/w = +1"
-        );
+        assert!((ndc(&m, DVec3::new(0.0, 0.0, 4.0)).z + 1.0).abs() < 1e-12, "near plane at z/w = -1");
+        assert!((ndc(&m, DVec3::new(0.0, 0.0, -4.0)).z - 1.0).abs() < 1e-12, "far plane at z/w = +1");
         assert!((cam.eye() - DVec3::new(0.0, 0.0, 5.0)).length() < 1e-12);
         assert!((cam.forward() - DVec3::NEG_Z).length() < 1e-12);
     }
@@ -615,14 +382,10 @@ mod tests {
     fn orthographic_maps_the_view_height_to_the_image() {
         let proj = Projection::orthographic(4.0, 1.0, 11.0).unwrap();
         let cam = Camera::look_at(DVec3::new(0.0, 0.0, 6.0), DVec3::ZERO, DVec3::Y, proj).unwrap();
-        let m = cam
-            .clip_from_world(Some(Resolution::new(10, 30).unwrap()))
-            .unwrap();
+        let m = cam.clip_from_world(Some(Resolution::new(10, 30).unwrap())).unwrap();
         let c = m * DVec4::new(6.0, 2.0, -5.0, 1.0);
         assert_eq!(c.w, 1.0);
-        assert!(
-            (c.x - 1.0).abs() < 1e-12 && (c.y - 1.0).abs() < 1e-12 && (c.z - 1.0).abs() < 1e-12
-        );
+        assert!((c.x - 1.0).abs() < 1e-12 && (c.y - 1.0).abs() < 1e-12 && (c.z - 1.0).abs() < 1e-12);
     }
 
     #[test]
@@ -638,49 +401,21 @@ mod tests {
         )
         .unwrap();
         let cv_ext = DMat4::from_diagonal(DVec4::new(1.0, -1.0, -1.0, 1.0)) * gl.view;
-        let k = Projection::pinhole(
-            f,
-            f,
-            (w as f64 - 1.0) / 2.0,
-            (h as f64 - 1.0) / 2.0,
-            w,
-            h,
-            0.5,
-            20.0,
-        )
-        .unwrap();
+        let k = Projection::pinhole(f, f, (w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0, w, h, 0.5, 20.0).unwrap();
         let cv = Camera::from_opencv(cv_ext, k).unwrap();
         let res = Some(Resolution::new(h as i64, w as i64).unwrap());
-        let (a, b) = (
-            gl.clip_from_world(res).unwrap(),
-            cv.clip_from_world(res).unwrap(),
-        );
+        let (a, b) = (gl.clip_from_world(res).unwrap(), cv.clip_from_world(res).unwrap());
         assert!(a.abs_diff_eq(b, 1e-12), "{a}\n{b}");
     }
 
     #[test]
     fn fit_sphere_keeps_the_sphere_in_view() {
         let center = DVec3::new(1.0, -2.0, 3.0);
-        for (aspect, proj) in [
-            (2.0, Projection::perspective(40.0, 1.0, 2.0).unwrap()),
-            (0.5, Projection::orthographic(1.0, 0.0, 1.0).unwrap()),
-        ] {
-            let cam = Camera::fit_sphere(
-                center,
-                0.5,
-                DVec3::new(0.3, 0.5, 1.0),
-                DVec3::Y,
-                proj,
-                aspect,
-            )
-            .unwrap();
-            let m = cam
-                .projection
-                .with_aspect(aspect)
-                .unwrap()
-                .matrix(None)
-                .unwrap()
-                * cam.view;
+        for (aspect, proj) in
+            [(2.0, Projection::perspective(40.0, 1.0, 2.0).unwrap()), (0.5, Projection::orthographic(1.0, 0.0, 1.0).unwrap())]
+        {
+            let cam = Camera::fit_sphere(center, 0.5, DVec3::new(0.3, 0.5, 1.0), DVec3::Y, proj, aspect).unwrap();
+            let m = cam.projection.with_aspect(aspect).unwrap().matrix(None).unwrap() * cam.view;
             let mut edge = 0.0f64;
             for i in 0..200 {
                 let (t, p) = (i as f64 * 0.7, i as f64 * 0.31);
@@ -699,30 +434,11 @@ mod tests {
         let e = |r: Result<Camera>| r.unwrap_err().to_string();
         assert!(e(Camera::look_at(DVec3::ONE, DVec3::ONE, DVec3::Y, p)).starts_with("target: "));
         assert!(e(Camera::look_at(DVec3::Y, DVec3::ZERO, DVec3::Y, p)).starts_with("up: "));
-        assert!(
-            e(Camera::from_opencv(DMat4::from_scale(DVec3::splat(2.0)), p))
-                .starts_with("extrinsics: ")
-        );
-        assert!(
-            Projection::perspective(180.0, 0.1, 1.0)
-                .unwrap_err()
-                .to_string()
-                .starts_with("fov: ")
-        );
-        assert!(
-            Projection::pinhole(-1.0, 1.0, 0.0, 0.0, 4, 4, 0.1, 1.0)
-                .unwrap_err()
-                .to_string()
-                .starts_with("fx: ")
-        );
+        assert!(e(Camera::from_opencv(DMat4::from_scale(DVec3::splat(2.0)), p)).starts_with("extrinsics: "));
+        assert!(Projection::perspective(180.0, 0.1, 1.0).unwrap_err().to_string().starts_with("fov: "));
+        assert!(Projection::pinhole(-1.0, 1.0, 0.0, 0.0, 4, 4, 0.1, 1.0).unwrap_err().to_string().starts_with("fx: "));
         let k = Projection::pinhole(10.0, 10.0, 2.0, 2.0, 4, 4, 0.1, 1.0).unwrap();
-        let err = k
-            .matrix(Some(Resolution::new(4, 5).unwrap()))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            err.contains("intrinsics are for 4 x 4 pixels, but the image is 5 x 4"),
-            "{err}"
-        );
+        let err = k.matrix(Some(Resolution::new(4, 5).unwrap())).unwrap_err().to_string();
+        assert!(err.contains("intrinsics are for 4 x 4 pixels, but the image is 5 x 4"), "{err}");
     }
 }

@@ -179,8 +179,7 @@ fn clip_polygon(poly: &Polygon, plane: &[f64; 4]) -> Polygon {
         }
         if (d_cur >= 0.0) != (d_next >= 0.0) {
             // Always from the inside vertex outward, so shared edges are cut identically.
-            let (inside, outside, d_in, d_out) =
-                if d_cur >= 0.0 { (cur, next, d_cur, d_next) } else { (next, cur, d_next, d_cur) };
+            let (inside, outside, d_in, d_out) = if d_cur >= 0.0 { (cur, next, d_cur, d_next) } else { (next, cur, d_next, d_cur) };
             out.push(lerp(&inside, &outside, d_in / (d_in - d_out)));
         }
     }

@@ -67,10 +67,7 @@ pub fn perspective_gradients(planes: &WeightPlanes, row: usize, col: usize) -> W
     let b = q.map(|q| q * w);
     let sum_a: f64 = planes.q.iter().map(|p| p.a).sum();
     let sum_c: f64 = planes.q.iter().map(|p| p.b).sum();
-    WeightGradients {
-        dx: [0, 1, 2].map(|i| w * (planes.q[i].a - b[i] * sum_a)),
-        dy: [0, 1, 2].map(|i| w * (planes.q[i].b - b[i] * sum_c)),
-    }
+    WeightGradients { dx: [0, 1, 2].map(|i| w * (planes.q[i].a - b[i] * sum_a)), dy: [0, 1, 2].map(|i| w * (planes.q[i].b - b[i] * sum_c)) }
 }
 
 /// The perspective-correct derivatives of a two-channel attribute whose corner values are
@@ -102,10 +99,7 @@ pub fn affine_gradients(triangles: &TriangleData, planes: &WeightPlanes, t: u32,
     let pieces = triangles.pieces_of(t);
     if pieces.is_empty() {
         let w = triangles.vertex_w(t).map(f64::from);
-        return WeightGradients {
-            dx: [0, 1, 2].map(|i| w[i] * planes.q[i].a),
-            dy: [0, 1, 2].map(|i| w[i] * planes.q[i].b),
-        };
+        return WeightGradients { dx: [0, 1, 2].map(|i| w[i] * planes.q[i].a), dy: [0, 1, 2].map(|i| w[i] * planes.q[i].b) };
     }
     let (piece, _) = ClippedPiece::containing(pieces, [col as f64 + 0.5, row as f64 + 0.5]);
     let (lx, ly) = screen_barycentric_slopes(piece);

@@ -10,29 +10,13 @@
 pub enum Error {
     /// An array has the wrong shape or length.
     #[error("{arg}: expected {expected}, got {got}")]
-    Shape {
-        arg: &'static str,
-        expected: String,
-        got: String,
-    },
+    Shape { arg: &'static str, expected: String, got: String },
     /// A value is NaN or infinite where a finite one is needed.
     #[error("{arg}: {what} {index} is not finite ({value})")]
-    NonFinite {
-        arg: &'static str,
-        what: &'static str,
-        index: usize,
-        value: String,
-    },
+    NonFinite { arg: &'static str, what: &'static str, index: usize, value: String },
     /// An index points outside the array it indexes (a vertex index, a triangle id).
     #[error("{arg}: {what} {element} refers to {target} {index}, but there are {count} {} (valid: 0..{count})", plural(target))]
-    IndexOutOfRange {
-        arg: &'static str,
-        what: &'static str,
-        element: usize,
-        target: &'static str,
-        index: i64,
-        count: usize,
-    },
+    IndexOutOfRange { arg: &'static str, what: &'static str, element: usize, target: &'static str, index: i64, count: usize },
     /// An output that cannot be allocated.
     #[error("{arg}: the output needs {bytes} bytes, which cannot be allocated")]
     OutOfMemory { arg: &'static str, bytes: u128 },

@@ -7,8 +7,8 @@ use crate::error::{Error, Result};
 use std::borrow::Cow;
 
 use crate::input::{ClipMesh, Resolution, VertexIndex, validate_indices_cow};
-use crate::viewport::Viewport;
 use crate::setup::{ClippedPiece, WeightPlanes};
+use crate::viewport::Viewport;
 
 /// The G-buffer, row-major `(height, width)` planes; row 0 is the top of the image.
 ///
@@ -137,12 +137,7 @@ impl<'a> GBufferMut<'a> {
     /// Checks that every plane holds exactly `res.pixels()` elements.
     pub fn check(&self, res: Resolution) -> Result<()> {
         let n = res.pixels();
-        let lens = [
-            ("tri_id", self.tri_id.len()),
-            ("bary", self.bary.len()),
-            ("depth", self.depth.len()),
-            ("w", self.w.len()),
-        ];
+        let lens = [("tri_id", self.tri_id.len()), ("bary", self.bary.len()), ("depth", self.depth.len()), ("w", self.w.len())];
         for (arg, len) in lens {
             if len != n {
                 return Err(Error::Shape {
@@ -183,7 +178,12 @@ impl<'a> GBufferRow<'a> {
 
     /// Columns `cols` of the row, keeping its borrow.
     pub fn into_span(self, cols: std::ops::Range<usize>) -> GBufferRow<'a> {
-        GBufferRow { tri_id: &mut self.tri_id[cols.clone()], bary: &mut self.bary[cols.clone()], depth: &mut self.depth[cols.clone()], w: &mut self.w[cols] }
+        GBufferRow {
+            tri_id: &mut self.tri_id[cols.clone()],
+            bary: &mut self.bary[cols.clone()],
+            depth: &mut self.depth[cols.clone()],
+            w: &mut self.w[cols],
+        }
     }
 
     /// The four planes as bytes, in the order `tri_id`, `bary`, `depth`, `w`.

@@ -30,10 +30,7 @@ impl Resolution {
     pub fn new(height: i64, width: i64) -> Result<Self> {
         let side = |v: i64, name: &str| -> Result<usize> {
             if v <= 0 || v as u64 > MAX_SIDE as u64 {
-                return Err(Error::Limit {
-                    arg: "resolution",
-                    msg: format!("{name} must be between 1 and {MAX_SIDE} pixels, got {v}"),
-                });
+                return Err(Error::Limit { arg: "resolution", msg: format!("{name} must be between 1 and {MAX_SIDE} pixels, got {v}") });
             }
             Ok(v as usize)
         };
@@ -41,10 +38,7 @@ impl Resolution {
         if height * width > MAX_PIXELS {
             return Err(Error::Limit {
                 arg: "resolution",
-                msg: format!(
-                    "{height} x {width} is {} pixels, more than the limit of {MAX_PIXELS}",
-                    height * width
-                ),
+                msg: format!("{height} x {width} is {} pixels, more than the limit of {MAX_PIXELS}", height * width),
             });
         }
         Ok(Resolution { height, width })
@@ -86,10 +80,7 @@ impl std::str::FromStr for CullMode {
             "none" => Ok(CullMode::None),
             "back" => Ok(CullMode::Back),
             "front" => Ok(CullMode::Front),
-            _ => Err(Error::argument(
-                "cull",
-                format!("expected \"none\", \"back\" or \"front\", got {s:?}"),
-            )),
+            _ => Err(Error::argument("cull", format!("expected \"none\", \"back\" or \"front\", got {s:?}"))),
         }
     }
 }
@@ -162,10 +153,7 @@ fn check_indices<I: VertexIndex, const K: usize>(
     vertex_count: usize,
 ) -> Result<()> {
     if indices.len() > MAX_PRIMITIVES {
-        return Err(Error::Limit {
-            arg,
-            msg: format!("{} {what}s is more than the limit of {MAX_PRIMITIVES}", indices.len()),
-        });
+        return Err(Error::Limit { arg, msg: format!("{} {what}s is more than the limit of {MAX_PRIMITIVES}", indices.len()) });
     }
     let count = vertex_count.min(MAX_VERTICES) as u64;
     // One branch-free pass (the largest index, negative ones wrapped to huge: it vectorizes),
@@ -188,22 +176,14 @@ fn check_indices<I: VertexIndex, const K: usize>(
 /// Checks that every clip-space vertex is finite.
 pub fn validate_positions(arg: &'static str, pos: &[[f32; 4]]) -> Result<()> {
     if pos.len() > MAX_VERTICES {
-        return Err(Error::Limit {
-            arg,
-            msg: format!("{} vertices is more than the limit of {MAX_VERTICES}", pos.len()),
-        });
+        return Err(Error::Limit { arg, msg: format!("{} vertices is more than the limit of {MAX_VERTICES}", pos.len()) });
     }
     // As for indices: one branch-free pass, then the search only if some value is not finite.
     if pos.as_flattened().iter().fold(true, |ok, c| ok & c.is_finite()) {
         return Ok(());
     }
     match pos.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
-        Some(index) => Err(Error::NonFinite {
-            arg,
-            what: "vertex",
-            index,
-            value: format!("{:?}", pos[index]),
-        }),
+        Some(index) => Err(Error::NonFinite { arg, what: "vertex", index, value: format!("{:?}", pos[index]) }),
         None => Ok(()),
     }
 }

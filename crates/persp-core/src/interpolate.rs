@@ -42,10 +42,7 @@ impl std::str::FromStr for InterpMode {
             "perspective" => Ok(InterpMode::Perspective),
             "affine" => Ok(InterpMode::Affine),
             "flat" => Ok(InterpMode::Flat),
-            _ => Err(Error::argument(
-                "mode",
-                format!("expected \"perspective\", \"affine\" or \"flat\", got {s:?}"),
-            )),
+            _ => Err(Error::argument("mode", format!("expected \"perspective\", \"affine\" or \"flat\", got {s:?}"))),
         }
     }
 }
@@ -163,7 +160,12 @@ fn run<I: VertexIndex>(
             out.par_chunks_mut(BAND_ROWS * width * c).enumerate().for_each_init(<[Vec<f32>; 2]>::default, |stages, (band, dst)| {
                 stages.iter_mut().for_each(|stage| stage.resize(width * c, 0.0));
                 let image_rows = dst.chunks_mut(width * c).map(|row| [bytemuck::cast_slice_mut(row)]);
-                store::drain_rows(stages, image_rows, Stores::Streaming, BandRows { rows: &rows, first_row: band * BAND_ROWS, report: &report });
+                store::drain_rows(
+                    stages,
+                    image_rows,
+                    Stores::Streaming,
+                    BandRows { rows: &rows, first_row: band * BAND_ROWS, report: &report },
+                );
             });
             store::fence();
         }
@@ -211,8 +213,8 @@ impl Rows<'_> {
     /// [`blend`], channel for channel, so the same bits.
     #[cfg(all(target_arch = "x86_64", feature = "simd"))]
     fn stream_row4(&self, row: usize, out: &mut [f32]) -> Option<usize> {
-        use std::arch::x86_64::*;
         use crate::simd::weighted_sum4;
+        use std::arch::x86_64::*;
         let Rows { frags, tri, attr, mode, .. } = *self;
         let width = frags.res.width();
         assert!(out.len() == width * 4 && (out.as_ptr() as usize).is_multiple_of(16));
@@ -236,7 +238,9 @@ impl Rows<'_> {
             match mode {
                 InterpMode::Flat => run.for_each(|col| put(col, a[0])),
                 InterpMode::Perspective => run.for_each(|col| put(col, weighted_sum4(bary[col], &a))),
-                InterpMode::Affine => run.for_each(|col| put(col, weighted_sum4(affine_weights(frags, t as u32, row * width + col, row, col), &a))),
+                InterpMode::Affine => {
+                    run.for_each(|col| put(col, weighted_sum4(affine_weights(frags, t as u32, row * width + col, row, col), &a)))
+                }
             }
         }
         first_bad
@@ -289,9 +293,9 @@ impl Rows<'_> {
             match mode {
                 InterpMode::Flat => values.chunks_exact_mut(c).for_each(|v| v.copy_from_slice(a0)),
                 InterpMode::Perspective => pixels.for_each(|(col, v)| blend(bary[col], a0, a1, a2, v)),
-                InterpMode::Affine => pixels.for_each(|(col, v)| {
-                    blend(affine_weights(frags, t as u32, row * width + col, row, col), a0, a1, a2, v)
-                }),
+                InterpMode::Affine => {
+                    pixels.for_each(|(col, v)| blend(affine_weights(frags, t as u32, row * width + col, row, col), a0, a1, a2, v))
+                }
             }
         }
         first_bad
@@ -403,7 +407,8 @@ mod tests {
         let attr = Attributes::new(&values, 4).unwrap();
         for pattern in [StreamPattern::StagedRows, StreamPattern::InPlace] {
             let mut out = vec![0.0f32; res.pixels() * 4];
-            let e = run(bad.view(), &tri, attr, InterpMode::Perspective, Execution::default(), &mut out, Stores::Streaming, pattern).unwrap_err();
+            let e = run(bad.view(), &tri, attr, InterpMode::Perspective, Execution::default(), &mut out, Stores::Streaming, pattern)
+                .unwrap_err();
             assert!(matches!(e, Error::IndexOutOfRange { element: 1234, .. }), "{pattern:?}: {e}");
         }
     }

@@ -56,13 +56,18 @@ pub mod viewport;
 pub use camera::{Camera, Projection};
 pub use derivatives::{Interpolated, interpolate_with_derivatives};
 pub use error::{Error, ErrorKind, Result};
-pub use fragments::{TriangleData, Fragments, FragmentsRef, GBufferMut};
+pub use fragments::{Fragments, FragmentsRef, GBufferMut, TriangleData};
 /// The vector types of [`camera`]'s API.
 pub use glam;
-pub use grad::{FragmentGrads, InterpolateGrads, InterpolatedGrads, TextureGradients, interpolate_backward, rasterize_backward, texture_backward};
+pub use grad::{
+    FragmentGrads, InterpolateGrads, InterpolatedGrads, TextureGradients, interpolate_backward, rasterize_backward, texture_backward,
+};
 pub use input::{ClipMesh, CullMode, Resolution, VertexIndex};
 pub use interpolate::{Attributes, InterpMode, interpolate, interpolate_into};
-pub use lines::{ClipSegments, LineOptions, PointOptions, draw_wireframe, mesh_edges, rasterize_lines, rasterize_lines_over, rasterize_points, rasterize_points_over};
+pub use lines::{
+    ClipSegments, LineOptions, PointOptions, draw_wireframe, mesh_edges, rasterize_lines, rasterize_lines_over, rasterize_points,
+    rasterize_points_over,
+};
 pub use pipeline::{RasterOptions, rasterize, rasterize_into};
-pub use threads::Execution;
 pub use texture::{ColorSpace, Filter, Sampler, Texture, Wrap};
+pub use threads::Execution;

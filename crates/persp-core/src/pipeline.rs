@@ -39,7 +39,6 @@ impl Default for RasterOptions {
     }
 }
 
-
 /// Rasterizes clip-space triangles into a new G-buffer.
 ///
 /// ```
@@ -74,13 +73,7 @@ pub fn rasterize(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions) -> Resu
 /// rasterize_into(&mesh, res, &RasterOptions::default(), out, triangles).unwrap();
 /// assert_eq!(frags, first);
 /// ```
-pub fn rasterize_into(
-    mesh: &ClipMesh,
-    res: Resolution,
-    opts: &RasterOptions,
-    out: GBufferMut,
-    triangles: &mut TriangleData,
-) -> Result<()> {
+pub fn rasterize_into(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions, out: GBufferMut, triangles: &mut TriangleData) -> Result<()> {
     render(mesh, res, opts, out, triangles, Stores::Streaming, StreamPattern::for_this_cpu())
 }
 
@@ -95,7 +88,8 @@ fn render(
 ) -> Result<()> {
     out.check(res)?;
     let viewport = Viewport::new(res);
-    let kind = Triangles { mesh, ctx: SetupContext { viewport, res, cull: opts.cull }, planes: ClipPlanes::new(&viewport), stores, pattern };
+    let kind =
+        Triangles { mesh, ctx: SetupContext { viewport, res, cull: opts.cull }, planes: ClipPlanes::new(&viewport), stores, pattern };
     draw(&kind, res, opts.threads, opts.simd, out, |batches| {
         let clipped: Vec<_> = batches.iter().flat_map(|b| b.clipped.iter().copied()).collect();
         triangles.refill(mesh, res, &clipped);

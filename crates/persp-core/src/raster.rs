@@ -57,12 +57,7 @@ pub struct SolePiece {
 
 impl Default for TileScratch {
     fn default() -> Self {
-        TileScratch {
-            depth: Box::new([f32::INFINITY; SCRATCH]),
-            id: Box::new([EMPTY; SCRATCH]),
-            sole: None,
-            empty: false,
-        }
+        TileScratch { depth: Box::new([f32::INFINITY; SCRATCH]), id: Box::new([EMPTY; SCRATCH]), sole: None, empty: false }
     }
 }
 
@@ -76,14 +71,7 @@ impl TileScratch {
 
 /// Rasterizes the pieces of `bin` into the tile spanning inclusive `rows` and `cols`, or records
 /// the [`SolePiece`] that covers it, or that nothing does.
-pub fn raster_tile(
-    rows: (i64, i64),
-    cols: (i64, i64),
-    bin: &[BinEntry],
-    batches: &[SetupBatch],
-    scratch: &mut TileScratch,
-    simd: bool,
-) {
+pub fn raster_tile(rows: (i64, i64), cols: (i64, i64), bin: &[BinEntry], batches: &[SetupBatch], scratch: &mut TileScratch, simd: bool) {
     scratch.empty = bin.is_empty();
     scratch.sole = sole_piece(rows, cols, bin, batches);
     if !scratch.empty && scratch.sole.is_none() {
@@ -185,14 +173,7 @@ fn raster_tile_generic<S: Isa>(
                 unsafe { depth_test_span_avx2(scratch, start..end, lo as f64, piece.depth.a, row_part, piece.parent) };
                 continue;
             }
-            depth_test_span(
-                &mut scratch.depth[start..end],
-                &mut scratch.id[start..end],
-                lo as f64,
-                piece.depth.a,
-                row_part,
-                piece.parent,
-            );
+            depth_test_span(&mut scratch.depth[start..end], &mut scratch.id[start..end], lo as f64, piece.depth.a, row_part, piece.parent);
         }
     }
 }

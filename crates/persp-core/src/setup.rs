@@ -87,11 +87,7 @@ impl WeightPlanes {
         }
         let t = viewport.pixel_index_to_ndc();
         let inv = 1.0 / det;
-        let q = rows.map(|r| Plane {
-            a: r[0] * t[0][0] * inv,
-            b: r[1] * t[1][1] * inv,
-            k: (r[0] * t[0][2] + r[1] * t[1][2] + r[2]) * inv,
-        });
+        let q = rows.map(|r| Plane { a: r[0] * t[0][0] * inv, b: r[1] * t[1][1] * inv, k: (r[0] * t[0][2] + r[1] * t[1][2] + r[2]) * inv });
         Some(WeightPlanes { q, det })
     }
 }

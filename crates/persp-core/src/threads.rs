@@ -24,9 +24,10 @@ pub fn thread_count(explicit: Option<usize>) -> Result<usize> {
     }
     match std::env::var("PERSP_NUM_THREADS") {
         Ok(v) => {
-            let n = v.trim().parse::<usize>().map_err(|_| {
-                Error::argument("PERSP_NUM_THREADS", format!("expected a whole number of threads, got {v:?}"))
-            })?;
+            let n = v
+                .trim()
+                .parse::<usize>()
+                .map_err(|_| Error::argument("PERSP_NUM_THREADS", format!("expected a whole number of threads, got {v:?}")))?;
             check(n, "PERSP_NUM_THREADS")
         }
         Err(_) => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),

@@ -28,10 +28,6 @@ impl Viewport {
     /// row-major 3x3 matrix. The weight planes fold it in so that they are evaluated directly
     /// at integer pixel indices.
     pub fn pixel_index_to_ndc(&self) -> [[f64; 3]; 3] {
-        [
-            [2.0 / self.width, 0.0, 1.0 / self.width - 1.0],
-            [0.0, -2.0 / self.height, 1.0 - 1.0 / self.height],
-            [0.0, 0.0, 1.0],
-        ]
+        [[2.0 / self.width, 0.0, 1.0 / self.width - 1.0], [0.0, -2.0 / self.height, 1.0 - 1.0 / self.height], [0.0, 0.0, 1.0]]
     }
 }

@@ -142,7 +142,8 @@ fn triangles_crossing_the_far_plane() {
     let res = Resolution::new(120, 90).unwrap();
     let aspect = 0.75;
     let p = |x, y, z| project([x, y, z], aspect, 1.0, 20.0);
-    let pos = vec![p(-3.0, -2.0, -5.0), p(3.0, -1.0, -40.0), p(0.0, 3.0, -12.0), p(-9.0, 9.0, -19.0), p(9.0, 9.0, -25.0), p(0.0, -9.0, -21.0)];
+    let pos =
+        vec![p(-3.0, -2.0, -5.0), p(3.0, -1.0, -40.0), p(0.0, 3.0, -12.0), p(-9.0, 9.0, -19.0), p(9.0, 9.0, -25.0), p(0.0, -9.0, -21.0)];
     let rep = check("far plane", &pos, &[[0, 1, 2], [3, 4, 5]], res, CullMode::None);
     assert!(rep.interior > 1000);
 }

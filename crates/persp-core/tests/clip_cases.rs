@@ -1,8 +1,8 @@
 //! Clipping against the near and far planes, case by case (the list in `clip`'s module doc).
 
-use persp_core::clip::{ClipPlanes, Clipped, ClipVertex};
-use persp_core::viewport::Viewport;
 use persp_core::Resolution;
+use persp_core::clip::{ClipPlanes, ClipVertex, Clipped};
+use persp_core::viewport::Viewport;
 
 fn planes() -> ClipPlanes {
     ClipPlanes::new(&Viewport::new(Resolution::new(100, 100).unwrap()))
@@ -95,9 +95,8 @@ fn a_shared_edge_is_cut_at_the_same_point_in_both_triangles() {
     // Edge IN_A - BEHIND shared by two triangles listing it in opposite directions.
     let first = polygon([IN_A, BEHIND, IN_B]);
     let second = polygon([BEHIND, IN_A, IN_C]);
-    let on_near = |verts: &[ClipVertex]| -> Vec<[f64; 4]> {
-        verts.iter().filter(|v| (v.pos[2] + v.pos[3]).abs() < 1e-12).map(|v| v.pos).collect()
-    };
+    let on_near =
+        |verts: &[ClipVertex]| -> Vec<[f64; 4]> { verts.iter().filter(|v| (v.pos[2] + v.pos[3]).abs() < 1e-12).map(|v| v.pos).collect() };
     let shared: Vec<_> = on_near(&first).into_iter().filter(|p| on_near(&second).contains(p)).collect();
     assert_eq!(shared.len(), 1, "the cut of the shared edge must be bit-identical");
 }

@@ -204,7 +204,9 @@ fn gradients_are_the_same_bits_for_any_thread_count() {
     let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), res, &RasterOptions::default()).unwrap();
     let g = upstream(res.pixels(), 4);
     let grads = FragmentGrads { bary: Some(&g.bary), depth: Some(&g.depth), w: Some(&g.w), dbary_dx: Some(&g.dx), dbary_dy: Some(&g.dy) };
-    let bits = |t| rasterize_backward(frags.view(), &pos, &tri, &grads, Some(t)).unwrap().iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+    let bits = |t| {
+        rasterize_backward(frags.view(), &pos, &tri, &grads, Some(t)).unwrap().iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>()
+    };
     let one = bits(1);
     assert!(one.iter().any(|&b| b != 0));
     for t in [2, 3, 1] {
@@ -244,7 +246,14 @@ fn bad_arguments_are_errors_naming_them() {
 /// there); at an empty pixel it is ignored.
 #[test]
 fn non_finite_upstream_gradients_propagate_from_covered_pixels_only() {
-    let pos = vec![[-1.0, -1.0, 0.0, 1.0], [0.0, -1.0, 0.0, 1.0], [-1.0, 0.0, 0.0, 1.0], [0.5, 0.5, 0.0, 1.0], [0.9, 0.5, 0.0, 1.0], [0.5, 0.9, 0.0, 1.0]];
+    let pos = vec![
+        [-1.0, -1.0, 0.0, 1.0],
+        [0.0, -1.0, 0.0, 1.0],
+        [-1.0, 0.0, 0.0, 1.0],
+        [0.5, 0.5, 0.0, 1.0],
+        [0.9, 0.5, 0.0, 1.0],
+        [0.5, 0.9, 0.0, 1.0],
+    ];
     let tri = vec![[0u32, 1, 2], [3, 4, 5]];
     let res = Resolution::new(16, 16).unwrap();
     let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), res, &RasterOptions::default()).unwrap();

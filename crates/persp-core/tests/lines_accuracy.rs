@@ -115,8 +115,7 @@ fn segments_with_one_end_behind_the_camera_are_clipped_at_the_near_plane() {
         let (da, db) = (f64::from(a[2]) + f64::from(a[3]), f64::from(b[2]) + f64::from(b[3]));
         let t_near = da / (da - db);
         let (frags, ..) = draw_each(&[a, b], res, 1.0).remove(0);
-        let ts: Vec<f64> =
-            pixels_of(&frags.tri_id, res, 0).iter().map(|&(r, c)| frags.bary[r * 128 + c][1] as f64).collect();
+        let ts: Vec<f64> = pixels_of(&frags.tri_id, res, 0).iter().map(|&(r, c)| frags.bary[r * 128 + c][1] as f64).collect();
         let in_front = |t: f64| if da >= 0.0 { t <= t_near + 1e-7 } else { t >= t_near - 1e-7 };
         assert!(ts.iter().all(|&t| in_front(t)), "case {i}: every t on the visible side of {t_near}");
         assert!(frags.w.iter().zip(&frags.tri_id).all(|(&w, &id)| id < 0 || w > 0.0), "case {i}: w > 0");
@@ -243,8 +242,7 @@ fn points_are_half_open_squares_with_exact_values() {
             let z = (rng.uniform(-0.9, 0.9) as f32) * w;
             let mut p = at_pixel(res, px, 0.0);
             p = [p[0] * w, p[1] * w, z, w];
-            let frags =
-                rasterize_points(&[p], res, &PointOptions { size, threads: Some(1), ..Default::default() }).unwrap();
+            let frags = rasterize_points(&[p], res, &PointOptions { size, threads: Some(1), ..Default::default() }).unwrap();
             let got = pixels_of(&frags.tri_id, res, 0);
             // The square's snapped sides: centers c + 0.5 in [x - size/2, x + size/2).
             let snapped = to_pixel(res, p.map(f64::from)).map(|v| (v * 256.0).round() / 256.0);
@@ -278,8 +276,7 @@ fn nearer_points_and_segments_win_and_ties_keep_the_lower_id() {
     let frags = rasterize_lines(&segs, res, &LineOptions::default()).unwrap();
     assert_eq!(frags.tri_id[10 * 32 + 10], 1, "the nearer segment wins the crossing");
     let flat = [c(2.5, 10.5, 0.3), c(28.5, 10.5, 0.3), c(10.5, 2.5, 0.3), c(10.5, 28.5, 0.3)];
-    let frags = rasterize_lines(&ClipSegments::new(&flat, &[[0u32, 1], [2, 3]]).unwrap(), res, &LineOptions::default())
-        .unwrap();
+    let frags = rasterize_lines(&ClipSegments::new(&flat, &[[0u32, 1], [2, 3]]).unwrap(), res, &LineOptions::default()).unwrap();
     assert_eq!(frags.tri_id[10 * 32 + 10], 0, "a tie keeps the lower id");
     let points = [c(5.0, 5.0, 0.4), c(5.0, 5.0, 0.4), c(5.0, 5.0, 0.1)];
     let frags = rasterize_points(&points[..2], res, &PointOptions::default()).unwrap();

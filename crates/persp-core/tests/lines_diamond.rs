@@ -119,8 +119,7 @@ fn reversed_segment_swaps_which_end_is_left_out() {
 fn ends_on_diamond_borders_in_every_direction() {
     // Ends exactly on the borders of pixel (4, 4)'s diamond (center 4.5, 4.5), from all sides.
     let center = [4.5, 4.5];
-    let borders =
-        [[4.0, 4.5], [5.0, 4.5], [4.5, 4.0], [4.5, 5.0], [4.25, 4.25], [4.75, 4.25], [4.25, 4.75], [4.75, 4.75]];
+    let borders = [[4.0, 4.5], [5.0, 4.5], [4.5, 4.0], [4.5, 5.0], [4.25, 4.25], [4.75, 4.25], [4.25, 4.75], [4.75, 4.75]];
     for &p in &borders {
         for far in [[0.5, 4.5], [9.5, 9.0], [4.5, 0.25], [8.0, 0.5], [1.0, 8.75]] {
             covered(p, far);

@@ -91,11 +91,7 @@ fn segments_on_a_surface_show_through_with_a_bias_and_hide_behind_it() {
             );
         } else {
             let s = (frags.tri_id[p] - 2) as usize;
-            assert_eq!(
-                (frags.bary[p], frags.w[p], frags.depth[p]),
-                (alone.bary[p], alone.w[p], alone.depth[p]),
-                "segment {s}"
-            );
+            assert_eq!((frags.bary[p], frags.w[p], frags.depth[p]), (alone.bary[p], alone.w[p], alone.depth[p]), "segment {s}");
         }
     }
     assert_eq!(frags.triangles.count(), 2 + 3);
@@ -109,8 +105,7 @@ fn interpolation_over_a_mixed_buffer_takes_triangles_and_padded_segments() {
     let mut frags = rasterize(&mesh, res, &opts1()).unwrap();
     // Segments between grid vertices and two off the surface, one crossing the near plane.
     let mut all_pos = pos.clone();
-    let extra =
-        [project([-1.0, 1.0, -3.0], 128.0 / 96.0, 0.5, 50.0), project([1.5, 0.2, 1.0], 128.0 / 96.0, 0.5, 50.0)];
+    let extra = [project([-1.0, 1.0, -3.0], 128.0 / 96.0, 0.5, 50.0), project([1.5, 0.2, 1.0], 128.0 / 96.0, 0.5, 50.0)];
     all_pos.extend(extra);
     let v = pos.len() as u32;
     let seg = vec![[0u32, 8], [2, 6], [v, v + 1]];
@@ -131,15 +126,11 @@ fn interpolation_over_a_mixed_buffer_takes_triangles_and_padded_segments() {
             for (r, c) in pixels_of(&frags.tri_id, res, (tri.len() + s) as i32) {
                 let hit = reference_hit(res, a, b, r, c).unwrap();
                 let t = if mode == InterpMode::Perspective { hit.t } else { hit.t_affine };
-                let (pa, pb) =
-                    (attr.values[3 * i as usize..][..3].to_vec(), attr.values[3 * j as usize..][..3].to_vec());
+                let (pa, pb) = (attr.values[3 * i as usize..][..3].to_vec(), attr.values[3 * j as usize..][..3].to_vec());
                 for k in 0..3 {
                     let want = (1.0 - t) * pa[k] as f64 + t * pb[k] as f64;
                     let got = values[(r * 128 + c) * 3 + k] as f64;
-                    assert!(
-                        (got - want).abs() < 2e-5 * (1.0 + want.abs()),
-                        "{mode:?}, segment {s}, pixel ({r}, {c}): {got} vs {want}"
-                    );
+                    assert!((got - want).abs() < 2e-5 * (1.0 + want.abs()), "{mode:?}, segment {s}, pixel ({r}, {c}): {got} vs {want}");
                 }
                 checked += 1;
             }
@@ -206,14 +197,7 @@ fn points_over_triangles() {
     let mut frags = rasterize(&ClipMesh::new(&pos, &[[0u32, 1, 2]]).unwrap(), res, &opts1()).unwrap();
     let points = [[0.0, 0.0, 0.4, 1.0], [0.5, 0.5, 0.6, 1.0], [-0.5, 0.5, 0.5, 1.0]];
     let (gbuf, prims) = frags.split_mut();
-    rasterize_points_over(
-        &points,
-        res,
-        &PointOptions { size: 2.0, depth_bias: 1e-6, ..Default::default() },
-        gbuf,
-        prims,
-    )
-    .unwrap();
+    rasterize_points_over(&points, res, &PointOptions { size: 2.0, depth_bias: 1e-6, ..Default::default() }, gbuf, prims).unwrap();
     let count = |id| frags.tri_id.iter().filter(|&&t| t == id).count();
     assert_eq!((count(1), count(2), count(3)), (4, 0, 4), "nearer and equal (biased) points show, farther ones not");
     assert_eq!(frags.triangles.count(), 4);
@@ -236,18 +220,10 @@ fn identical_bytes_for_every_thread_count_and_both_builds() {
     let (mesh_pos, tri, _) = tilted_grid(20, aspect);
     let mesh = ClipMesh::new(&mesh_pos, &tri).unwrap();
     let run = |threads: usize, simd: bool| {
-        let lines = |width| {
-            rasterize_lines(&segs, res, &LineOptions { width, threads: Some(threads), simd, ..Default::default() })
-                .unwrap()
-        };
-        let points = rasterize_points(
-            &pos,
-            res,
-            &PointOptions { size: 3.0, threads: Some(threads), simd, ..Default::default() },
-        )
-        .unwrap();
-        let mut wire =
-            rasterize(&mesh, res, &RasterOptions { threads: Some(threads), simd, ..Default::default() }).unwrap();
+        let lines =
+            |width| rasterize_lines(&segs, res, &LineOptions { width, threads: Some(threads), simd, ..Default::default() }).unwrap();
+        let points = rasterize_points(&pos, res, &PointOptions { size: 3.0, threads: Some(threads), simd, ..Default::default() }).unwrap();
+        let mut wire = rasterize(&mesh, res, &RasterOptions { threads: Some(threads), simd, ..Default::default() }).unwrap();
         let (gbuf, prims) = wire.split_mut();
         draw_wireframe(&mesh, res, &LineOptions { threads: Some(threads), simd, ..Default::default() }, gbuf, prims).unwrap();
         [lines(1.0), lines(2.5), points, wire].map(|f| (bytes(&f), f.triangles))

@@ -3,7 +3,7 @@
 
 use std::time::{Duration, Instant};
 
-use persp_core::threads::{parallel_fill, POOL_CACHE};
+use persp_core::threads::{POOL_CACHE, parallel_fill};
 
 /// Threads of this process named by the pool builder (`persp-<i>`), read from /proc/self/task.
 fn persp_threads() -> usize {

@@ -98,7 +98,8 @@ fn texturing_avx2_matches_portable() {
                 let portable = run(false).unwrap();
                 assert!(same_bits(&run(true).unwrap(), &portable), "{what}: texture_fragments differs");
                 let mut reused = vec![f32::NAN; portable.len()];
-                texture_fragments_into(&tex, frags.view(), &tri, &uv, &sampler, Execution { threads: Some(2), simd: true }, &mut reused).unwrap();
+                texture_fragments_into(&tex, frags.view(), &tri, &uv, &sampler, Execution { threads: Some(2), simd: true }, &mut reused)
+                    .unwrap();
                 assert!(same_bits(&reused, &portable), "{what}: texture_fragments_into differs");
                 // Free-standing coordinates, with derivatives from neighbours.
                 let dx: Vec<[f32; 2]> = uv.iter().map(|t| [t[1] * 0.01, 0.02]).collect();

@@ -22,11 +22,7 @@ const TOL: f64 = 1e-5;
 fn attribute(pos: &[[f32; 4]], tri: &[[u32; 3]], attr: &[f32], c: usize, t: usize, x: f64, y: f64) -> Option<Vec<f64>> {
     let corners = tri[t].map(|i| pos[i as usize]);
     let hit = ray_hit(&corners, x, y, t)?;
-    Some(
-        (0..c)
-            .map(|ch| (0..3).map(|k| hit.bary[k] * attr[tri[t][k] as usize * c + ch] as f64).sum())
-            .collect(),
-    )
+    Some((0..c).map(|ch| (0..3).map(|k| hit.bary[k] * attr[tri[t][k] as usize * c + ch] as f64).sum()).collect())
 }
 
 struct Stats {
@@ -36,8 +32,7 @@ struct Stats {
 
 fn check(name: &str, pos: &[[f32; 4]], tri: &[[u32; 3]], attr: &[f32], c: usize, res: Resolution) -> Stats {
     let frags: Fragments = rasterize(&ClipMesh::new(pos, tri).unwrap(), res, &RasterOptions::default()).unwrap();
-    let out = interpolate_with_derivatives(frags.view(), tri, Attributes::new(attr, c).unwrap(), InterpMode::Perspective, Some(2))
-        .unwrap();
+    let out = interpolate_with_derivatives(frags.view(), tri, Attributes::new(attr, c).unwrap(), InterpMode::Perspective, Some(2)).unwrap();
     let (w, h) = (res.width() as f64, res.height() as f64);
     let mut refs = Vec::new();
     for (row, col) in all_pixels(res) {
@@ -94,14 +89,8 @@ fn grazing_ground_plane_and_near_clipped_triangles() {
     let p = |x, y, z| project([x, y, z], aspect, 0.5, 200.0);
     // A ground plane from behind the camera to far away (clipped by the near plane), and a wall
     // seen almost edge-on.
-    let pos = vec![
-        p(-30.0, -1.0, 5.0),
-        p(30.0, -1.0, 5.0),
-        p(0.0, -1.0, -150.0),
-        p(2.0, -1.0, -2.0),
-        p(2.2, 3.0, -40.0),
-        p(2.0, 3.0, -2.0),
-    ];
+    let pos =
+        vec![p(-30.0, -1.0, 5.0), p(30.0, -1.0, 5.0), p(0.0, -1.0, -150.0), p(2.0, -1.0, -2.0), p(2.2, 3.0, -40.0), p(2.0, 3.0, -2.0)];
     let tri = vec![[0, 1, 2], [3, 4, 5]];
     let attr = vec![0.0, 0.0, 30.0, 0.0, 0.0, 150.0, 1.0, 2.0, 3.0, 4.0, -1.0, 0.5];
     let s = check("ground plane + grazing wall", &pos, &tri, &attr, 2, Resolution::new(120, 180).unwrap());
@@ -117,8 +106,7 @@ fn affine_derivatives_are_the_slopes_of_screen_space_weights() {
     let tri = [[0u32, 1, 2]];
     let attr = [1.0, -2.0, 7.0];
     let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), res, &RasterOptions::default()).unwrap();
-    let out =
-        interpolate_with_derivatives(frags.view(), &tri, Attributes::new(&attr, 1).unwrap(), InterpMode::Affine, None).unwrap();
+    let out = interpolate_with_derivatives(frags.view(), &tri, Attributes::new(&attr, 1).unwrap(), InterpMode::Affine, None).unwrap();
     let px = pos.map(|v| {
         let (x, y) = (v[0] as f64 / v[3] as f64, v[1] as f64 / v[3] as f64);
         [(x + 1.0) * 0.5 * res.width() as f64, (1.0 - y) * 0.5 * res.height() as f64]
@@ -165,8 +153,7 @@ fn affine_derivatives_on_a_near_clipped_triangle_match_the_affine_values() {
     let attr = [0.0f32, 4.0, 20.0, 3.0, -5.0, 11.0];
     let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), res, &RasterOptions::default()).unwrap();
     assert_eq!(frags.triangles.pieces_of(0).len(), 2, "one corner behind the near plane: a quad, two pieces");
-    let out = interpolate_with_derivatives(frags.view(), &tri, Attributes::new(&attr, 2).unwrap(), InterpMode::Affine, None)
-        .unwrap();
+    let out = interpolate_with_derivatives(frags.view(), &tri, Attributes::new(&attr, 2).unwrap(), InterpMode::Affine, None).unwrap();
     let (w, c) = (res.width(), 2);
     let scale = out.d_dx.iter().chain(&out.d_dy).fold(0.0f32, |m, d| m.max(d.abs())) as f64;
     let (mut compared, mut max_err) = (0, 0.0f64);

@@ -47,8 +47,7 @@ fn assert_same_as_two_steps(frags: &Fragments, tri: &[[u32; 3]], uv: &[[f32; 2]]
 fn fused_equals_interpolate_then_sample_on_a_soup() {
     let mut rng = Rng::new(11);
     let (pos, tri) = random_soup(&mut rng, 150, 1.3);
-    let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), Resolution::new(90, 117).unwrap(), &RasterOptions::default())
-        .unwrap();
+    let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), Resolution::new(90, 117).unwrap(), &RasterOptions::default()).unwrap();
     let uv: Vec<[f32; 2]> = (0..pos.len()).map(|_| [rng.uniform(-3.0, 4.0) as f32, rng.uniform(-3.0, 4.0) as f32]).collect();
     for channels in 1..=4 {
         let tex = random_texture(&mut rng, 37, 23, channels);
@@ -69,8 +68,7 @@ fn fused_equals_two_steps_on_a_near_clipped_ground_plane() {
     let pos = vec![p(-200.0, 5.0), p(200.0, 5.0), p(200.0, -400.0), p(-200.0, -400.0)];
     let tri = vec![[0, 1, 2], [0, 2, 3]];
     let uv = vec![[-50.0, 1.25], [50.0, 1.25], [50.0, -100.0], [-50.0, -100.0]];
-    let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), Resolution::new(100, 160).unwrap(), &RasterOptions::default())
-        .unwrap();
+    let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), Resolution::new(100, 160).unwrap(), &RasterOptions::default()).unwrap();
     assert!(!frags.triangles.pieces_of(0).is_empty(), "the plane should be near-clipped");
     let tex = random_texture(&mut Rng::new(3), 64, 64, 4);
     for filter in [Filter::Trilinear, Filter::Anisotropic] {

@@ -45,9 +45,7 @@ fn complementary_halves_cover_each_pixel_exactly_once() {
     let (pos, tri) = jittered_grid(40, &mut rng);
     let whole = render(&pos, &tri, res, CullMode::None, 2);
     let pick: Vec<bool> = (0..tri.len()).map(|_| rng.next_u64().is_multiple_of(2)).collect();
-    let half = |want: bool| -> Vec<[u32; 3]> {
-        tri.iter().zip(&pick).map(|(t, &p)| if p == want { *t } else { [0, 0, 0] }).collect()
-    };
+    let half = |want: bool| -> Vec<[u32; 3]> { tri.iter().zip(&pick).map(|(t, &p)| if p == want { *t } else { [0, 0, 0] }).collect() };
     let (a, b) = (render(&pos, &half(true), res, CullMode::None, 2), render(&pos, &half(false), res, CullMode::None, 1));
     let mut inside = 0;
     for p in 0..res.pixels() {

@@ -52,21 +52,11 @@ impl Array {
     /// assert_eq!(a.shape(), &[2, 3]);
     /// assert!(Array::new("x", vec![2, 2], ArrayData::U8(vec![0; 3])).is_err());
     /// ```
-    pub fn new(
-        name: impl Into<String>,
-        shape: Vec<usize>,
-        data: ArrayData,
-    ) -> crate::Result<Array> {
+    pub fn new(name: impl Into<String>, shape: Vec<usize>, data: ArrayData) -> crate::Result<Array> {
         let name = name.into();
         let n = shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
         if n != Some(data.len()) {
-            return Err(crate::IoError::argument(
-                "array",
-                format!(
-                    "{name}: shape {shape:?} needs {n:?} values, got {}",
-                    data.len()
-                ),
-            ));
+            return Err(crate::IoError::argument("array", format!("{name}: shape {shape:?} needs {n:?} values, got {}", data.len())));
         }
         Ok(Array { name, shape, data })
     }

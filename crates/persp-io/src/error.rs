@@ -38,11 +38,7 @@ pub enum IoError {
     Io { path: PathBuf, err: std::io::Error },
     /// The file is malformed or truncated.
     #[error("{}: {at}{msg}", path.display())]
-    Parse {
-        path: PathBuf,
-        at: Location,
-        msg: String,
-    },
+    Parse { path: PathBuf, at: Location, msg: String },
     /// The file uses a feature persp does not read or write.
     #[error("{}: unsupported: {what}", path.display())]
     Unsupported { path: PathBuf, what: String },
@@ -63,32 +59,19 @@ impl IoError {
     }
 
     pub(crate) fn parse(path: &Path, at: Location, msg: impl Into<String>) -> Self {
-        IoError::Parse {
-            path: path.to_owned(),
-            at,
-            msg: msg.into(),
-        }
+        IoError::Parse { path: path.to_owned(), at, msg: msg.into() }
     }
 
     pub(crate) fn unsupported(path: &Path, what: impl Into<String>) -> Self {
-        IoError::Unsupported {
-            path: path.to_owned(),
-            what: what.into(),
-        }
+        IoError::Unsupported { path: path.to_owned(), what: what.into() }
     }
 
     pub(crate) fn limit(path: &Path, msg: impl Into<String>) -> Self {
-        IoError::Limit {
-            path: path.to_owned(),
-            msg: msg.into(),
-        }
+        IoError::Limit { path: path.to_owned(), msg: msg.into() }
     }
 
     pub(crate) fn argument(arg: &'static str, msg: impl Into<String>) -> Self {
-        IoError::Argument {
-            arg,
-            msg: msg.into(),
-        }
+        IoError::Argument { arg, msg: msg.into() }
     }
 }
 

@@ -39,12 +39,7 @@ pub struct Material {
 impl Default for Material {
     /// Light grey, untextured: what a mesh without materials is shaded with.
     fn default() -> Self {
-        Material {
-            name: "default".into(),
-            diffuse: [0.8, 0.8, 0.8, 1.0],
-            texture_path: None,
-            texture: None,
-        }
+        Material { name: "default".into(), diffuse: [0.8, 0.8, 0.8, 1.0], texture_path: None, texture: None }
     }
 }
 
@@ -91,46 +86,24 @@ pub struct Mesh {
 impl Mesh {
     pub fn new(mut data: MeshData) -> Result<Mesh> {
         let n = data.positions.len();
-        if let Some(index) = data
-            .positions
-            .iter()
-            .position(|p| p.iter().any(|c| !c.is_finite()))
-        {
-            return Err(Error::NonFinite {
-                arg: "positions",
-                what: "vertex",
-                index,
-                value: format!("{:?}", data.positions[index]),
-            }
-            .into());
+        if let Some(index) = data.positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+            return Err(Error::NonFinite { arg: "positions", what: "vertex", index, value: format!("{:?}", data.positions[index]) }.into());
         }
         check_rows("normals", data.normals.as_ref().map(Vec::len), n)?;
         check_rows("uvs", data.uvs.as_ref().map(Vec::len), n)?;
         check_rows("colors", data.colors.as_ref().map(Vec::len), n)?;
-        data.triangles =
-            persp_core::input::validate_indices("triangles", "triangle", &data.triangles, n)?;
+        data.triangles = persp_core::input::validate_indices("triangles", "triangle", &data.triangles, n)?;
         if data.materials.is_empty() {
             data.materials.push(Material::default());
         }
         if data.material_ids.is_empty() {
             data.material_ids = vec![0; data.triangles.len()];
         }
-        check_rows(
-            "material_ids",
-            Some(data.material_ids.len()),
-            data.triangles.len(),
-        )?;
+        check_rows("material_ids", Some(data.material_ids.len()), data.triangles.len())?;
         let count = data.materials.len();
         if let Some(t) = data.material_ids.iter().position(|&m| m as usize >= count) {
-            let msg = format!(
-                "triangle {t} uses material {}, but there are {count} materials",
-                data.material_ids[t]
-            );
-            return Err(Error::Argument {
-                arg: "material_ids",
-                msg,
-            }
-            .into());
+            let msg = format!("triangle {t} uses material {}, but there are {count} materials", data.material_ids[t]);
+            return Err(Error::Argument { arg: "material_ids", msg }.into());
         }
         Ok(Mesh { data })
     }
@@ -167,12 +140,7 @@ impl Mesh {
             self.data
                 .positions
                 .iter()
-                .fold((first, first), |(lo, hi), p| {
-                    (
-                        std::array::from_fn(|k| lo[k].min(p[k])),
-                        std::array::from_fn(|k| hi[k].max(p[k])),
-                    )
-                }),
+                .fold((first, first), |(lo, hi), p| (std::array::from_fn(|k| lo[k].min(p[k])), std::array::from_fn(|k| hi[k].max(p[k])))),
         )
     }
 
@@ -182,17 +150,8 @@ impl Mesh {
     pub fn bounding_sphere(&self) -> Option<([f64; 3], f64)> {
         let (lo, hi) = self.bounds()?;
         let center: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] as f64 + hi[k] as f64));
-        let radius = self
-            .data
-            .positions
-            .iter()
-            .map(|p| {
-                (0..3)
-                    .map(|k| (p[k] as f64 - center[k]).powi(2))
-                    .sum::<f64>()
-            })
-            .fold(0.0, f64::max)
-            .sqrt();
+        let radius =
+            self.data.positions.iter().map(|p| (0..3).map(|k| (p[k] as f64 - center[k]).powi(2)).sum::<f64>()).fold(0.0, f64::max).sqrt();
         Some((center, radius))
     }
 }
@@ -201,14 +160,7 @@ fn check_rows(arg: &'static str, rows: Option<usize>, expected: usize) -> Result
     match rows {
         Some(got) if got != expected => Err(Error::Shape {
             arg,
-            expected: format!(
-                "{expected} rows (one per {})",
-                if arg == "material_ids" {
-                    "triangle"
-                } else {
-                    "vertex"
-                }
-            ),
+            expected: format!("{expected} rows (one per {})", if arg == "material_ids" { "triangle" } else { "vertex" }),
             got: format!("{got} rows"),
         }
         .into()),
@@ -227,11 +179,7 @@ pub fn face_normal(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> [f32; 3] {
 pub fn vertex_normals(positions: &[[f32; 3]], triangles: &[[u32; 3]]) -> Vec<[f32; 3]> {
     let mut sum = vec![[0.0f64; 3]; positions.len()];
     for t in triangles {
-        let n = cross_f64(
-            positions[t[0] as usize],
-            positions[t[1] as usize],
-            positions[t[2] as usize],
-        );
+        let n = cross_f64(positions[t[0] as usize], positions[t[1] as usize], positions[t[2] as usize]);
         for &v in t {
             for k in 0..3 {
                 sum[v as usize][k] += n[k];
@@ -245,20 +193,12 @@ pub fn vertex_normals(positions: &[[f32; 3]], triangles: &[[u32; 3]]) -> Vec<[f3
 fn cross_f64(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> [f64; 3] {
     let u: [f64; 3] = std::array::from_fn(|k| b[k] as f64 - a[k] as f64);
     let v: [f64; 3] = std::array::from_fn(|k| c[k] as f64 - a[k] as f64);
-    [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ]
+    [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
 }
 
 fn normalize(n: [f64; 3]) -> [f32; 3] {
     let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-    if len > 0.0 {
-        n.map(|c| (c / len) as f32)
-    } else {
-        [0.0; 3]
-    }
+    if len > 0.0 { n.map(|c| (c / len) as f32) } else { [0.0; 3] }
 }
 
 #[cfg(test)]
@@ -267,30 +207,15 @@ mod tests {
 
     #[test]
     fn face_normal_is_ccw_right_handed() {
-        assert_eq!(
-            face_normal([0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
-            [0.0, 0.0, 1.0]
-        );
-        assert_eq!(
-            face_normal([0.0; 3], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]),
-            [0.0, 0.0, -1.0]
-        );
-        assert_eq!(
-            face_normal([0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]),
-            [0.0; 3]
-        );
+        assert_eq!(face_normal([0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]), [0.0, 0.0, 1.0]);
+        assert_eq!(face_normal([0.0; 3], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]), [0.0, 0.0, -1.0]);
+        assert_eq!(face_normal([0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]), [0.0; 3]);
     }
 
     #[test]
     fn vertex_normals_weight_by_area() {
         // Two triangles sharing vertex 0: a big one facing +z, a small one facing +x.
-        let p = [
-            [0.0, 0.0, 0.0],
-            [2.0, 0.0, 0.0],
-            [0.0, 2.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, 0.0, 1.0],
-        ];
+        let p = [[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let n = vertex_normals(&p, &[[0, 1, 2], [0, 3, 4]]);
         // weights 4 (area 2, doubled) and 1: (1, 0, 4) / sqrt(17)
         let s = 17f32.sqrt();
@@ -301,35 +226,16 @@ mod tests {
 
     #[test]
     fn new_rejects_bad_parts() {
-        let base = || MeshData {
-            positions: vec![[0.0; 3]; 3],
-            triangles: vec![[0, 1, 2]],
-            ..Default::default()
-        };
+        let base = || MeshData { positions: vec![[0.0; 3]; 3], triangles: vec![[0, 1, 2]], ..Default::default() };
         let err = |d: MeshData| Mesh::new(d).unwrap_err().to_string();
+        assert!(err(MeshData { normals: Some(vec![[0.0; 3]; 2]), ..base() }).contains("normals: expected 3 rows"));
         assert!(
-            err(MeshData {
-                normals: Some(vec![[0.0; 3]; 2]),
-                ..base()
-            })
-            .contains("normals: expected 3 rows")
-        );
-        assert!(
-            err(MeshData {
-                material_ids: vec![1],
-                ..base()
-            })
-            .contains("material_ids: triangle 0 uses material 1, but there are 1 materials")
+            err(MeshData { material_ids: vec![1], ..base() })
+                .contains("material_ids: triangle 0 uses material 1, but there are 1 materials")
         );
         let mut nan = base();
         nan.positions[2][1] = f32::NAN;
         assert!(err(nan).contains("positions: vertex 2 is not finite"));
-        assert!(
-            err(MeshData {
-                material_ids: vec![0, 0],
-                ..base()
-            })
-            .contains("material_ids: expected 1 rows")
-        );
+        assert!(err(MeshData { material_ids: vec![0, 0], ..base() }).contains("material_ids: expected 1 rows"));
     }
 }

@@ -2,8 +2,9 @@
 //! shade, composite over the background. What the CLI and the Python `persp.render` call.
 
 use persp_core::{
-    Attributes, Camera, ClipMesh, CullMode, InterpMode, RasterOptions, Resolution, interpolate,
+    Attributes, Camera, ClipMesh, CullMode, InterpMode, RasterOptions, Resolution,
     derivatives::interpolate_with_derivatives,
+    interpolate,
     lines::{LineOptions, draw_wireframe},
     rasterize,
 };
@@ -41,12 +42,7 @@ impl std::str::FromStr for Background {
     /// assert!("purple".parse::<Background>().is_err());
     /// ```
     fn from_str(s: &str) -> Result<Self> {
-        let bad = || {
-            IoError::argument(
-                "background",
-                format!("expected white, black, transparent, #rrggbb or r,g,b (0 to 1), got {s:?}"),
-            )
-        };
+        let bad = || IoError::argument("background", format!("expected white, black, transparent, #rrggbb or r,g,b (0 to 1), got {s:?}"));
         match s {
             "white" => return Ok(Background::Color([1.0; 3])),
             "black" => return Ok(Background::Color([0.0; 3])),
@@ -58,21 +54,11 @@ impl std::str::FromStr for Background {
             if hex.len() != 6 {
                 return Err(bad());
             }
-            return Ok(Background::Color([
-                (v >> 16) as f32 / 255.0,
-                ((v >> 8) & 255) as f32 / 255.0,
-                (v & 255) as f32 / 255.0,
-            ]));
+            return Ok(Background::Color([(v >> 16) as f32 / 255.0, ((v >> 8) & 255) as f32 / 255.0, (v & 255) as f32 / 255.0]));
         }
-        let parts: Vec<f32> = s
-            .split(',')
-            .map(|p| p.trim().parse::<f32>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|_| bad())?;
+        let parts: Vec<f32> = s.split(',').map(|p| p.trim().parse::<f32>()).collect::<std::result::Result<_, _>>().map_err(|_| bad())?;
         match parts[..] {
-            [r, g, b] if parts.iter().all(|c| (0.0..=1.0).contains(c)) => {
-                Ok(Background::Color([r, g, b]))
-            }
+            [r, g, b] if parts.iter().all(|c| (0.0..=1.0).contains(c)) => Ok(Background::Color([r, g, b])),
             _ => Err(bad()),
         }
     }
@@ -125,30 +111,15 @@ pub struct Rendered {
 /// let out = render(&mesh, &cam, Resolution::new(32, 32).unwrap(), &RenderOptions::default()).unwrap();
 /// assert_eq!(out.image.shape(), &[32, 32, 3]);
 /// ```
-pub fn render(
-    mesh: &Mesh,
-    camera: &Camera,
-    res: Resolution,
-    opts: &RenderOptions,
-) -> Result<Rendered> {
+pub fn render(mesh: &Mesh, camera: &Camera, res: Resolution, opts: &RenderOptions) -> Result<Rendered> {
     shade::check(opts.shade, mesh)?;
     let clip = camera.project(mesh.positions(), Some(res))?;
     let tri = mesh.triangles();
-    let raster = RasterOptions {
-        cull: opts.cull,
-        threads: opts.threads,
-        ..RasterOptions::default()
-    };
+    let raster = RasterOptions { cull: opts.cull, threads: opts.threads, ..RasterOptions::default() };
     let clip_mesh = ClipMesh::new(&clip, tri)?;
     let frags = rasterize(&clip_mesh, res, &raster)?;
     let interp = |values: &[f32], channels: usize| -> Result<Vec<f32>> {
-        Ok(interpolate(
-            frags.view(),
-            tri,
-            Attributes::new(values, channels)?,
-            InterpMode::Perspective,
-            opts.threads,
-        )?)
+        Ok(interpolate(frags.view(), tri, Attributes::new(values, channels)?, InterpMode::Perspective, opts.threads)?)
     };
     let position = interp(mesh.positions().as_flattened(), 3)?;
     let normal = match mesh.normals() {
@@ -160,40 +131,38 @@ pub fn render(
         None => {
             let faces: Vec<[f32; 3]> = tri
                 .iter()
-                .map(|t| {
-                    face_normal(
-                        mesh.positions()[t[0] as usize],
-                        mesh.positions()[t[1] as usize],
-                        mesh.positions()[t[2] as usize],
-                    )
-                })
+                .map(|t| face_normal(mesh.positions()[t[0] as usize], mesh.positions()[t[1] as usize], mesh.positions()[t[2] as usize]))
                 .collect();
-            frags
-                .tri_id
-                .iter()
-                .flat_map(|&t| if t < 0 { [0.0; 3] } else { faces[t as usize] })
-                .collect()
+            frags.tri_id.iter().flat_map(|&t| if t < 0 { [0.0; 3] } else { faces[t as usize] }).collect()
         }
     };
     let textured = mesh.uvs().is_some() && mesh.materials().iter().any(|m| m.texture.is_some());
     let (uv, texels) = match mesh.uvs() {
         Some(u) if textured => {
             // Analytic uv derivatives give the textures their level of detail.
-            let d = interpolate_with_derivatives(frags.view(), tri, Attributes::new(u.as_flattened(), 2)?, InterpMode::Perspective, opts.threads)?;
+            let d = interpolate_with_derivatives(
+                frags.view(),
+                tri,
+                Attributes::new(u.as_flattened(), 2)?,
+                InterpMode::Perspective,
+                opts.threads,
+            )?;
             let texels = mesh
                 .materials()
                 .iter()
-                .map(|m| m.texture.as_ref().map(|tex| sample::sample_all(tex, &d.values, &d.d_dx, &d.d_dy, opts.filter, opts.threads)).transpose())
+                .map(|m| {
+                    m.texture
+                        .as_ref()
+                        .map(|tex| sample::sample_all(tex, &d.values, &d.d_dx, &d.d_dy, opts.filter, opts.threads))
+                        .transpose()
+                })
                 .collect::<Result<Vec<_>>>()?;
             (Some(d.values), texels)
         }
         Some(u) => (Some(interp(u.as_flattened(), 2)?), Vec::new()),
         None => (None, Vec::new()),
     };
-    let color = mesh
-        .colors()
-        .map(|c| interp(c.as_flattened(), 4))
-        .transpose()?;
+    let color = mesh.colors().map(|c| interp(c.as_flattened(), 4)).transpose()?;
     let surface = Surface {
         tri_id: &frags.tri_id,
         bary: &frags.bary,
@@ -215,12 +184,7 @@ pub fn render(
         && opts.legend
         && let Some((near, far)) = depth_range
     {
-        Canvas {
-            rgba: &mut rgba,
-            width: w,
-            height: h,
-        }
-        .depth_legend(near, far, shade::color::viridis);
+        Canvas { rgba: &mut rgba, width: w, height: h }.depth_legend(near, far, shade::color::viridis);
     }
     if let Some(color) = opts.wireframe {
         let mut wire = frags.clone();
@@ -235,13 +199,7 @@ pub fn render(
         }
     }
     let image = composite(rgba, h, w, opts.background)?;
-    let f32s = |name: &str, c: usize, v: Vec<f32>| {
-        Array::new(
-            name,
-            if c == 1 { vec![h, w] } else { vec![h, w, c] },
-            ArrayData::F32(v),
-        )
-    };
+    let f32s = |name: &str, c: usize, v: Vec<f32>| Array::new(name, if c == 1 { vec![h, w] } else { vec![h, w, c] }, ArrayData::F32(v));
     let mut gbuffer = vec![
         Array::new("tri_id", vec![h, w], ArrayData::I32(frags.tri_id.clone()))?,
         f32s("bary", 3, frags.bary.as_flattened().to_vec())?,
@@ -255,11 +213,7 @@ pub fn render(
         gbuffer.push(f32s("uv", 2, uv)?);
     }
     gbuffer.push(image.clone());
-    Ok(Rendered {
-        image,
-        gbuffer,
-        depth_range,
-    })
+    Ok(Rendered { image, gbuffer, depth_range })
 }
 
 fn normalize(v: &mut [f32]) {
@@ -275,11 +229,7 @@ fn composite(pixels: Vec<f32>, h: usize, w: usize, bg: Background) -> Result<Arr
     match bg {
         Background::Transparent => Array::new("image", vec![h, w, c], ArrayData::F32(pixels)),
         Background::Color(rgb) => {
-            let bg: Vec<f32> = if c == 4 {
-                rgb.to_vec()
-            } else {
-                vec![(rgb[0] + rgb[1] + rgb[2]) / 3.0]
-            };
+            let bg: Vec<f32> = if c == 4 { rgb.to_vec() } else { vec![(rgb[0] + rgb[1] + rgb[2]) / 3.0] };
             let mut out = Vec::with_capacity(h * w * (c - 1));
             for px in pixels.chunks_exact(c) {
                 let a = px[c - 1];

@@ -72,7 +72,14 @@ pub fn orbit(mesh: &Mesh, n: usize, direction: Option<DVec3>, ortho: bool, fov: 
 }
 
 /// A look-at camera with depth planes fitted to the mesh unless given.
-pub fn look_at(mesh: &Mesh, eye: DVec3, target: Option<DVec3>, up: Option<DVec3>, lens: Lens, planes: (Option<f64>, Option<f64>)) -> Result<Camera> {
+pub fn look_at(
+    mesh: &Mesh,
+    eye: DVec3,
+    target: Option<DVec3>,
+    up: Option<DVec3>,
+    lens: Lens,
+    planes: (Option<f64>, Option<f64>),
+) -> Result<Camera> {
     let s = sphere(mesh);
     let probe = Camera::look_at(eye, target.unwrap_or(s.0), up.unwrap_or(DVec3::Y), Projection::perspective(DEFAULT_FOV, 0.1, 1.0)?)?;
     let (near, far) = fitted_planes(&probe.view, s, planes, matches!(lens, Lens::Orthographic(_)));
@@ -84,7 +91,13 @@ pub fn look_at(mesh: &Mesh, eye: DVec3, target: Option<DVec3>, up: Option<DVec3>
 }
 
 /// An OpenCV camera (`world_to_camera` in OpenCV's frame) with depth planes fitted unless given.
-pub fn opencv(mesh: &Mesh, k: [f64; 4], size: (usize, usize), world_to_camera: DMat4, planes: (Option<f64>, Option<f64>)) -> Result<Camera> {
+pub fn opencv(
+    mesh: &Mesh,
+    k: [f64; 4],
+    size: (usize, usize),
+    world_to_camera: DMat4,
+    planes: (Option<f64>, Option<f64>),
+) -> Result<Camera> {
     let [fx, fy, cx, cy] = k;
     let probe = Camera::from_opencv(world_to_camera, Projection::pinhole(fx, fy, cx, cy, size.0, size.1, 0.1, 1.0)?)?;
     let (near, far) = fitted_planes(&probe.view, sphere(mesh), planes, false);
@@ -183,15 +196,24 @@ mod tests {
     use crate::MeshData;
 
     fn unit_tri() -> Mesh {
-        Mesh::new(MeshData { positions: vec![[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], triangles: vec![[0, 1, 2]], ..Default::default() }).unwrap()
+        Mesh::new(MeshData {
+            positions: vec![[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            triangles: vec![[0, 1, 2]],
+            ..Default::default()
+        })
+        .unwrap()
     }
 
     #[test]
     fn camera_file_entries_and_errors() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("cams.json");
-        std::fs::write(&path, r#"[{"eye": [0, 0, 5]}, {"eye": [0, 0, 5], "ortho": 3},
-            {"fx": 10, "fy": 10, "cx": 1.5, "cy": 1.5, "width": 4, "height": 4, "R": [[1,0,0],[0,-1,0],[0,0,-1]], "t": [0, 0, 5]}]"#).unwrap();
+        std::fs::write(
+            &path,
+            r#"[{"eye": [0, 0, 5]}, {"eye": [0, 0, 5], "ortho": 3},
+            {"fx": 10, "fy": 10, "cx": 1.5, "cy": 1.5, "width": 4, "height": 4, "R": [[1,0,0],[0,-1,0],[0,0,-1]], "t": [0, 0, 5]}]"#,
+        )
+        .unwrap();
         let cams = load_cameras(&path, &unit_tri()).unwrap();
         assert_eq!(cams.len(), 3);
         // The OpenCV camera with R = diag(1, -1, -1), t = (0, 0, 5) sits at (0, 0, 5) looking down -z.
@@ -208,7 +230,9 @@ mod tests {
 
     #[test]
     fn depth_planes_hold_the_sphere() {
-        let view = Camera::look_at(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO, DVec3::Y, Projection::perspective(45.0, 1.0, 2.0).unwrap()).unwrap().view;
+        let view = Camera::look_at(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO, DVec3::Y, Projection::perspective(45.0, 1.0, 2.0).unwrap())
+            .unwrap()
+            .view;
         let (near, far) = depth_planes(&view, (DVec3::ZERO, 2.0));
         assert!((near - 8.0 * 0.99).abs() < 1e-12 && (far - 12.0 * 1.01).abs() < 1e-12);
         let (near, far) = depth_planes(&view, (DVec3::ZERO, 20.0));

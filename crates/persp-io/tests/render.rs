@@ -25,35 +25,20 @@ fn tilted_square(s: f32, a: f32) -> (Mesh, DVec3) {
 }
 
 fn camera() -> Camera {
-    Camera::look_at(
-        EYE,
-        DVec3::ZERO,
-        DVec3::Y,
-        Projection::perspective(FOV, 0.5, 10.0).unwrap(),
-    )
-    .unwrap()
+    Camera::look_at(EYE, DVec3::ZERO, DVec3::Y, Projection::perspective(FOV, 0.5, 10.0).unwrap()).unwrap()
 }
 
 /// The f64 ray through pixel (r, c)'s center and its hit on the plane through 0 with normal n.
 fn hit(r: usize, c: usize, n: DVec3) -> (DVec3, DVec3) {
     let t = (0.5 * FOV.to_radians()).tan();
-    let (x, y) = (
-        2.0 * (c as f64 + 0.5) / N as f64 - 1.0,
-        1.0 - 2.0 * (r as f64 + 0.5) / N as f64,
-    );
+    let (x, y) = (2.0 * (c as f64 + 0.5) / N as f64 - 1.0, 1.0 - 2.0 * (r as f64 + 0.5) / N as f64);
     let dir = DVec3::new(x * t, y * t, -1.0).normalize();
     let s = -EYE.dot(n) / dir.dot(n);
     (EYE + s * dir, dir)
 }
 
 fn run(mesh: &Mesh, opts: RenderOptions) -> Rendered {
-    render(
-        mesh,
-        &camera(),
-        Resolution::new(N as i64, N as i64).unwrap(),
-        &opts,
-    )
-    .unwrap()
+    render(mesh, &camera(), Resolution::new(N as i64, N as i64).unwrap(), &opts).unwrap()
 }
 
 fn f32s(a: &Array) -> &[f32] {
@@ -94,54 +79,27 @@ fn lambert_matches_the_ray_cast() {
         let ndl = n.dot(-dir).abs() as f32;
         let want = 0.8 * (AMBIENT + (1.0 - AMBIENT) * ndl);
         let got = &img[(r * N + c) * 3..][..3];
-        assert!(
-            got.iter().all(|g| (g - want).abs() < 1e-4),
-            "({r}, {c}): {got:?} vs {want}"
-        );
+        assert!(got.iter().all(|g| (g - want).abs() < 1e-4), "({r}, {c}): {got:?} vs {want}");
     }
-    assert_eq!(
-        &img[..3],
-        &[1.0, 1.0, 1.0],
-        "corner pixel is the white background"
-    );
+    assert_eq!(&img[..3], &[1.0, 1.0, 1.0], "corner pixel is the white background");
 }
 
 #[test]
 fn gbuffer_positions_depth_and_uv_match_the_ray_cast() {
     let a = 0.6f32;
     let (mesh, n) = tilted_square(1.0, a);
-    let out = run(
-        &mesh,
-        RenderOptions {
-            shade: Shade::Uv,
-            ..Default::default()
-        },
-    );
-    let (pos, vd, uv, w) = (
-        plane(&out, "position"),
-        plane(&out, "view_depth"),
-        plane(&out, "uv"),
-        plane(&out, "w"),
-    );
+    let out = run(&mesh, RenderOptions { shade: Shade::Uv, ..Default::default() });
+    let (pos, vd, uv, w) = (plane(&out, "position"), plane(&out, "view_depth"), plane(&out, "uv"), plane(&out, "w"));
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
     for (r, c, p, _) in inside(n, a, 0.02) {
         let i = r * N + c;
         for k in 0..3 {
-            assert!(
-                (pos[3 * i + k] as f64 - p[k]).abs() < 1e-5,
-                "position ({r}, {c})"
-            );
+            assert!((pos[3 * i + k] as f64 - p[k]).abs() < 1e-5, "position ({r}, {c})");
         }
         let depth = EYE.z - p.z; // the camera looks down -z
-        assert!(
-            (vd[i] as f64 - depth).abs() < 1e-5 && (w[i] as f64 - depth).abs() < 1e-5,
-            "depth ({r}, {c})"
-        );
+        assert!((vd[i] as f64 - depth).abs() < 1e-5 && (w[i] as f64 - depth).abs() < 1e-5, "depth ({r}, {c})");
         let (u, v) = ((p.x + 1.0) / 2.0, (p.y / (a as f64).cos() + 1.0) / 2.0);
-        assert!(
-            (uv[2 * i] as f64 - u).abs() < 1e-5 && (uv[2 * i + 1] as f64 - v).abs() < 1e-5,
-            "uv ({r}, {c})"
-        );
+        assert!((uv[2 * i] as f64 - u).abs() < 1e-5 && (uv[2 * i + 1] as f64 - v).abs() < 1e-5, "uv ({r}, {c})");
         (lo, hi) = (lo.min(depth), hi.max(depth));
     }
     let (near, far) = out.depth_range.unwrap();
@@ -151,33 +109,18 @@ fn gbuffer_positions_depth_and_uv_match_the_ray_cast() {
 #[test]
 fn depth_colors_follow_the_range_and_gray_is_one_channel() {
     let (mesh, n) = tilted_square(1.0, 0.6);
-    let out = run(
-        &mesh,
-        RenderOptions {
-            shade: Shade::Depth,
-            legend: false,
-            ..Default::default()
-        },
-    );
+    let out = run(&mesh, RenderOptions { shade: Shade::Depth, legend: false, ..Default::default() });
     let (near, far) = out.depth_range.unwrap();
     let img = f32s(&out.image);
     for (r, c, p, _) in inside(n, 0.6, 0.02) {
         let t = ((EYE.z - p.z) as f32 - near) / (far - near);
         let want = viridis(1.0 - t);
         let got = &img[(r * N + c) * 3..][..3];
-        assert!(
-            got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-3),
-            "({r}, {c})"
-        );
+        assert!(got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-3), "({r}, {c})");
     }
     let gray = run(
         &mesh,
-        RenderOptions {
-            shade: Shade::Depth,
-            colormap: Colormap::Gray,
-            background: Background::Transparent,
-            ..Default::default()
-        },
+        RenderOptions { shade: Shade::Depth, colormap: Colormap::Gray, background: Background::Transparent, ..Default::default() },
     );
     assert_eq!(gray.image.shape(), &[N, N, 2]);
 }
@@ -188,28 +131,11 @@ fn texture_nearest_reads_the_texel_at_the_ray_cast_uv() {
     let (mesh, n) = tilted_square(1.0, a);
     let mut data = mesh.into_data();
     // 4 x 4 texels with distinct colors.
-    let texels: Vec<[u8; 4]> = (0..16u8)
-        .map(|i| [i * 16, 255 - i * 16, (i % 4) * 60, 255])
-        .collect();
-    let tex = Texture {
-        width: 4,
-        height: 4,
-        texels: texels.clone(),
-    };
-    data.materials = vec![Material {
-        diffuse: [1.0; 4],
-        texture: Some(tex.into()),
-        ..Default::default()
-    }];
+    let texels: Vec<[u8; 4]> = (0..16u8).map(|i| [i * 16, 255 - i * 16, (i % 4) * 60, 255]).collect();
+    let tex = Texture { width: 4, height: 4, texels: texels.clone() };
+    data.materials = vec![Material { diffuse: [1.0; 4], texture: Some(tex.into()), ..Default::default() }];
     let mesh = Mesh::new(data).unwrap();
-    let out = run(
-        &mesh,
-        RenderOptions {
-            shade: Shade::Albedo,
-            filter: Filter::Nearest,
-            ..Default::default()
-        },
-    );
+    let out = run(&mesh, RenderOptions { shade: Shade::Albedo, filter: Filter::Nearest, ..Default::default() });
     let img = f32s(&out.image);
     let mut checked = 0;
     for (r, c, p, _) in inside(n, a, 0.0) {
@@ -220,12 +146,7 @@ fn texture_nearest_reads_the_texel_at_the_ray_cast_uv() {
         }
         let want = texels[y.floor() as usize * 4 + x.floor() as usize];
         let got = &img[(r * N + c) * 3..][..3];
-        assert!(
-            got.iter()
-                .zip(want)
-                .all(|(g, w)| (g - w as f32 / 255.0).abs() < 1e-6),
-            "({r}, {c})"
-        );
+        assert!(got.iter().zip(want).all(|(g, w)| (g - w as f32 / 255.0).abs() < 1e-6), "({r}, {c})");
         checked += 1;
     }
     assert!(checked > 300);
@@ -234,14 +155,7 @@ fn texture_nearest_reads_the_texel_at_the_ray_cast_uv() {
 #[test]
 fn transparent_background_has_coverage_alpha() {
     let (mesh, _) = tilted_square(0.5, 0.0);
-    let out = run(
-        &mesh,
-        RenderOptions {
-            background: Background::Transparent,
-            shade: Shade::Normals,
-            ..Default::default()
-        },
-    );
+    let out = run(&mesh, RenderOptions { background: Background::Transparent, shade: Shade::Normals, ..Default::default() });
     assert_eq!(out.image.shape(), &[N, N, 4]);
     let img = f32s(&out.image);
     let ids = match out.gbuffer[0].data() {
@@ -263,20 +177,8 @@ fn uv_shading_without_uvs_is_an_error() {
     let mut data = mesh.into_data();
     data.uvs = None;
     let mesh = Mesh::new(data).unwrap();
-    let e = render(
-        &mesh,
-        &camera(),
-        Resolution::new(8, 8).unwrap(),
-        &RenderOptions {
-            shade: Shade::Uv,
-            ..Default::default()
-        },
-    );
-    assert!(
-        e.unwrap_err()
-            .to_string()
-            .contains("\"uv\" needs texture coordinates")
-    );
+    let e = render(&mesh, &camera(), Resolution::new(8, 8).unwrap(), &RenderOptions { shade: Shade::Uv, ..Default::default() });
+    assert!(e.unwrap_err().to_string().contains("\"uv\" needs texture coordinates"));
 }
 
 #[test]

@@ -129,10 +129,22 @@ impl<'a> Input<'a> {
 macro_rules! dispatch {
     ($input:expr, |$s:ident| $body:expr) => {
         match (&$input.pos, &$input.tri) {
-            (Pos::F32(p), Tri::I32(t)) => { let $s = $input.silhouettes(*p, *t); $body }
-            (Pos::F32(p), Tri::I64(t)) => { let $s = $input.silhouettes(*p, *t); $body }
-            (Pos::F64(p), Tri::I32(t)) => { let $s = $input.silhouettes(*p, *t); $body }
-            (Pos::F64(p), Tri::I64(t)) => { let $s = $input.silhouettes(*p, *t); $body }
+            (Pos::F32(p), Tri::I32(t)) => {
+                let $s = $input.silhouettes(*p, *t);
+                $body
+            }
+            (Pos::F32(p), Tri::I64(t)) => {
+                let $s = $input.silhouettes(*p, *t);
+                $body
+            }
+            (Pos::F64(p), Tri::I32(t)) => {
+                let $s = $input.silhouettes(*p, *t);
+                $body
+            }
+            (Pos::F64(p), Tri::I64(t)) => {
+                let $s = $input.silhouettes(*p, *t);
+                $body
+            }
         }
     };
 }
@@ -162,8 +174,15 @@ fn forward<C: Real>(input: Input<'_>, color: &[C], channels: usize, threads: Opt
     dispatch!(input, |s| persp_core::antialias::antialias(s, color, channels, threads))
 }
 
-fn backward<C: Real>(input: Input<'_>, color: &[C], grad: &[C], channels: usize, threads: Option<usize>) -> persp_core::Result<(Vec<C>, PosGrad)> {
-    dispatch!(input, |s| persp_core::antialias::antialias_backward(s, color, grad, channels, threads).map(|g| (g.color, IntoPosGrad::tag(g.pos))))
+fn backward<C: Real>(
+    input: Input<'_>,
+    color: &[C],
+    grad: &[C],
+    channels: usize,
+    threads: Option<usize>,
+) -> persp_core::Result<(Vec<C>, PosGrad)> {
+    dispatch!(input, |s| persp_core::antialias::antialias_backward(s, color, grad, channels, threads)
+        .map(|g| (g.color, IntoPosGrad::tag(g.pos))))
 }
 
 #[pyfunction]

@@ -51,7 +51,11 @@ impl Camera {
         let cam = Camera { view, lens, near, far };
         // Check the lens now (with stand-in planes where they are left to fit), so that a bad
         // argument fails where it is given.
-        let probe = Camera { near: near.or(far.map(|f| f * 0.5)).or(Some(0.5)), far: far.or(near.map(|n| n * 2.0 + 1.0)).or(Some(2.0)), ..cam.clone() };
+        let probe = Camera {
+            near: near.or(far.map(|f| f * 0.5)).or(Some(0.5)),
+            far: far.or(near.map(|n| n * 2.0 + 1.0)).or(Some(2.0)),
+            ..cam.clone()
+        };
         probe.resolve((DVec3::ZERO, 1.0))?;
         Ok(cam)
     }
@@ -74,8 +78,19 @@ impl Camera {
     #[staticmethod]
     #[pyo3(signature = (eye, target, up, fov, ortho, aspect, near, far))]
     #[allow(clippy::too_many_arguments)]
-    fn look_at(eye: [f64; 3], target: [f64; 3], up: [f64; 3], fov: f64, ortho: Option<f64>, aspect: Option<f64>, near: Option<f64>, far: Option<f64>) -> PyResult<Camera> {
-        let probe = persp_core::Camera::look_at(eye.into(), target.into(), up.into(), Projection::perspective(45.0, 0.1, 1.0).map_err(to_py)?).map_err(to_py)?;
+    fn look_at(
+        eye: [f64; 3],
+        target: [f64; 3],
+        up: [f64; 3],
+        fov: f64,
+        ortho: Option<f64>,
+        aspect: Option<f64>,
+        near: Option<f64>,
+        far: Option<f64>,
+    ) -> PyResult<Camera> {
+        let probe =
+            persp_core::Camera::look_at(eye.into(), target.into(), up.into(), Projection::perspective(45.0, 0.1, 1.0).map_err(to_py)?)
+                .map_err(to_py)?;
         let lens = match ortho {
             Some(height) => Lens::Orthographic { height, aspect },
             None => Lens::Perspective { fov, aspect },
@@ -85,7 +100,14 @@ impl Camera {
 
     #[staticmethod]
     #[pyo3(signature = (view, fov, ortho, aspect, near, far))]
-    fn from_view(view: [[f64; 4]; 4], fov: f64, ortho: Option<f64>, aspect: Option<f64>, near: Option<f64>, far: Option<f64>) -> PyResult<Camera> {
+    fn from_view(
+        view: [[f64; 4]; 4],
+        fov: f64,
+        ortho: Option<f64>,
+        aspect: Option<f64>,
+        near: Option<f64>,
+        far: Option<f64>,
+    ) -> PyResult<Camera> {
         let lens = match ortho {
             Some(height) => Lens::Orthographic { height, aspect },
             None => Lens::Perspective { fov, aspect },
@@ -101,8 +123,19 @@ impl Camera {
     #[staticmethod]
     #[pyo3(signature = (fx, fy, cx, cy, width, height, extrinsics, near, far))]
     #[allow(clippy::too_many_arguments)]
-    fn from_intrinsics(fx: f64, fy: f64, cx: f64, cy: f64, width: usize, height: usize, extrinsics: [[f64; 4]; 4], near: Option<f64>, far: Option<f64>) -> PyResult<Camera> {
-        let probe = persp_core::Camera::from_opencv(mat(extrinsics), Projection::perspective(45.0, 0.1, 1.0).map_err(to_py)?).map_err(to_py)?;
+    fn from_intrinsics(
+        fx: f64,
+        fy: f64,
+        cx: f64,
+        cy: f64,
+        width: usize,
+        height: usize,
+        extrinsics: [[f64; 4]; 4],
+        near: Option<f64>,
+        far: Option<f64>,
+    ) -> PyResult<Camera> {
+        let probe =
+            persp_core::Camera::from_opencv(mat(extrinsics), Projection::perspective(45.0, 0.1, 1.0).map_err(to_py)?).map_err(to_py)?;
         Camera::new(probe.view, Lens::Pinhole { fx, fy, cx, cy, width, height }, near, far)
     }
 
@@ -113,7 +146,8 @@ impl Camera {
         let pts: &[[f32; 3]] = rows(&points, "points")?;
         // The lens's aspect check first: framing with a bad aspect would blame the eye it makes.
         Projection::perspective(45.0, 0.1, 1.0).and_then(|p| p.with_aspect(aspect)).map_err(to_py)?;
-        let mesh = persp_io::Mesh::new(persp_io::MeshData { positions: pts.to_vec(), ..Default::default() }).map_err(crate::errors::io_to_py)?;
+        let mesh =
+            persp_io::Mesh::new(persp_io::MeshData { positions: pts.to_vec(), ..Default::default() }).map_err(crate::errors::io_to_py)?;
         let cam = views::framed(&mesh, direction.map(Into::into), ortho, fov, aspect).map_err(crate::errors::io_to_py)?;
         let lens = match cam.projection {
             Projection::Orthographic { height, aspect, .. } => Lens::Orthographic { height, aspect },
@@ -125,17 +159,31 @@ impl Camera {
     /// Clip-space positions (N, 4) of world points (N, 3); `size` = (height, width) supplies the
     /// aspect when the camera has none; unset depth planes fit the points.
     #[pyo3(signature = (points, height, width))]
-    fn project<'py>(&self, py: Python<'py>, points: PyReadonlyArray2<'py, f32>, height: Option<i64>, width: Option<i64>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    fn project<'py>(
+        &self,
+        py: Python<'py>,
+        points: PyReadonlyArray2<'py, f32>,
+        height: Option<i64>,
+        width: Option<i64>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let pts: &[[f32; 3]] = rows(&points, "points")?;
         let res = size(height, width)?;
         let cam = self.resolve(points_sphere(pts))?;
         let clip = cam.project(pts, res).map_err(to_py)?;
-        Ok(Array2::from_shape_vec((clip.len(), 4), clip.into_flattened()).map_err(|e| PyValueError::new_err(e.to_string()))?.into_pyarray(py))
+        Ok(Array2::from_shape_vec((clip.len(), 4), clip.into_flattened())
+            .map_err(|e| PyValueError::new_err(e.to_string()))?
+            .into_pyarray(py))
     }
 
     /// The 4x4 world-to-clip matrix (row-major); `points` fit unset depth planes.
     #[pyo3(signature = (height, width, points))]
-    fn clip_from_world<'py>(&self, py: Python<'py>, height: Option<i64>, width: Option<i64>, points: Option<PyReadonlyArray2<'py, f32>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn clip_from_world<'py>(
+        &self,
+        py: Python<'py>,
+        height: Option<i64>,
+        width: Option<i64>,
+        points: Option<PyReadonlyArray2<'py, f32>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let sphere = match &points {
             Some(p) => points_sphere(rows(p, "points")?),
             None if self.near.is_some() && self.far.is_some() => (DVec3::ZERO, 1.0),

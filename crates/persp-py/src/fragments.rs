@@ -10,8 +10,8 @@ use numpy::{PyArray2, PyArray3, PyArrayMethods};
 use persp_core::{FragmentsRef, GBufferMut, Resolution, TriangleData};
 use pyo3::prelude::*;
 
-use crate::pool::lend;
 use crate::errors::{self, to_py};
+use crate::pool::lend;
 
 /// The per-pixel output of `rasterize`: numpy arrays `tri_id`, `bary`, `depth`, `w`.
 #[pyclass(module = "persp._persp")]
@@ -43,12 +43,7 @@ impl Fragments {
     }
 
     fn __repr__(&self) -> String {
-        format!(
-            "Fragments(resolution=({}, {}), triangles={})",
-            self.res.height(),
-            self.res.width(),
-            self.triangles.count()
-        )
+        format!("Fragments(resolution=({}, {}), triangles={})", self.res.height(), self.res.width(), self.triangles.count())
     }
 }
 

@@ -78,7 +78,11 @@ pub fn rasterize_backward<'py>(
     let grads = [&grad_bary, &grad_depth, &grad_w, &grad_dbary_dx, &grad_dbary_dy];
     let wide = grads.iter().any(|g| g.as_ref().is_some_and(is_f64));
     let out = Fragments::with_view(&frags, "frags", |view| {
-        if wide { raster_grads::<f64>(py, view, pos, &tri, grads, threads) } else { raster_grads::<f32>(py, view, pos, &tri, grads, threads) }
+        if wide {
+            raster_grads::<f64>(py, view, pos, &tri, grads, threads)
+        } else {
+            raster_grads::<f32>(py, view, pos, &tri, grads, threads)
+        }
     })?;
     Ok(to_numpy(py, (out.len(), 4), out.into_flattened())?.into_any())
 }
@@ -98,7 +102,14 @@ fn raster_grads<T: Float>(
         dbary_dx: dx.as_ref().map(|a| flat3(a, "grad_dbary_dx")).transpose()?,
         dbary_dy: dy.as_ref().map(|a| flat3(a, "grad_dbary_dy")).transpose()?,
     };
-    fn run<T: Float, I: VertexIndex + Sync>(py: Python<'_>, view: FragmentsRef, pos: &[[f32; 4]], tri: &[[I; 3]], grads: &FragmentGrads<T>, threads: Option<usize>) -> PyResult<Vec<[f64; 4]>> {
+    fn run<T: Float, I: VertexIndex + Sync>(
+        py: Python<'_>,
+        view: FragmentsRef,
+        pos: &[[f32; 4]],
+        tri: &[[I; 3]],
+        grads: &FragmentGrads<T>,
+        threads: Option<usize>,
+    ) -> PyResult<Vec<[f64; 4]>> {
         py.detach(|| persp_core::rasterize_backward(view, pos, tri, grads, threads)).map_err(to_py)
     }
     with_index_rows!(tri, "tri", 3, |t| run(py, view, pos, t, &grads, threads))
@@ -129,7 +140,8 @@ pub fn interpolate_backward<'py>(
     let (vertices, channels) = (shape[0], shape[1]);
     let wide = is_f64(&attr);
     let args = InterpArgs { grad_out: &grad_out, attr: &attr, channels, d_dx: grad_d_dx.as_ref(), d_dy: grad_d_dy.as_ref(), mode, threads };
-    let g = Fragments::with_view(&frags, "frags", |view| if wide { args.run::<f64>(py, view, &tri) } else { args.run::<f32>(py, view, &tri) })?;
+    let g =
+        Fragments::with_view(&frags, "frags", |view| if wide { args.run::<f64>(py, view, &tri) } else { args.run::<f32>(py, view, &tri) })?;
     let res = Fragments::res_of(&frags, "frags")?;
     let (h, w) = (res.height(), res.width());
     let plane = |v: Vec<[f64; 3]>| -> PyResult<Bound<'py, PyAny>> { Ok(to_numpy(py, (h, w, 3), v.into_flattened())?.into_any()) };

@@ -76,21 +76,14 @@ fn into<'py>(
     if out.shape() != [h, w, attr.channels] {
         return Err(errors::value(
             "out",
-            format!(
-                "expected a float32 array of shape ({h}, {w}, {}), got {:?}",
-                attr.channels,
-                out.shape()
-            ),
+            format!("expected a float32 array of shape ({h}, {w}, {}), got {:?}", attr.channels, out.shape()),
         ));
     }
     {
-        let mut target = out
-            .try_readwrite()
-            .map_err(|e| errors::array_borrow("out", "must be a writable array", e))?;
+        let mut target = out.try_readwrite().map_err(|e| errors::array_borrow("out", "must be a writable array", e))?;
         let target = target.as_slice_mut().map_err(|_| errors::not_contiguous("out"))?;
-        with_index_rows!(tri, "tri", 3, |t| py
-            .detach(|| persp_core::interpolate_into(view, t, attr, mode, threads, target)))
-        .map_err(to_py)?;
+        with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_into(view, t, attr, mode, threads, target)))
+            .map_err(to_py)?;
     }
     Ok(out.into_any())
 }
@@ -105,14 +98,11 @@ fn with_derivatives<'py>(
     mode: InterpMode,
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let out = with_index_rows!(tri, "tri", 3, |t| py
-        .detach(|| persp_core::interpolate_with_derivatives(view, t, attr, mode, threads)))
-    .map_err(to_py)?;
+    let out = with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_with_derivatives(view, t, attr, mode, threads)))
+        .map_err(to_py)?;
     let shape = (view.res.height(), view.res.width(), attr.channels);
     let array = |v: Vec<f32>| to_numpy(py, shape, v);
-    Ok((array(out.values)?, array(out.d_dx)?, array(out.d_dy)?)
-        .into_pyobject(py)?
-        .into_any())
+    Ok((array(out.values)?, array(out.d_dx)?, array(out.d_dy)?).into_pyobject(py)?.into_any())
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -20,10 +20,7 @@ use crate::errors::{self, io_to_py};
 /// with the argument named (the OS's own refusal does not say which argument).
 fn os_path<'a>(path: &'a Path, arg: &str) -> PyResult<&'a Path> {
     if path.as_os_str().as_encoded_bytes().contains(&0) {
-        return Err(errors::value(
-            arg,
-            format!("{:?} contains a NUL character", path.display().to_string()),
-        ));
+        return Err(errors::value(arg, format!("{:?} contains a NUL character", path.display().to_string())));
     }
     Ok(path)
 }
@@ -37,29 +34,21 @@ fn load_mesh(py: Python<'_>, path: PathBuf) -> PyResult<Py<PyDict>> {
     let n = data.positions.len();
     let d = PyDict::new(py);
     d.set_item("positions", to_numpy(py, (n, 3), data.positions.into_flattened())?)?;
-    d.set_item(
-        "normals",
-        data.normals.map(|v| to_numpy(py, (n, 3), v.into_flattened())).transpose()?,
-    )?;
+    d.set_item("normals", data.normals.map(|v| to_numpy(py, (n, 3), v.into_flattened())).transpose()?)?;
     d.set_item("uvs", data.uvs.map(|v| to_numpy(py, (n, 2), v.into_flattened())).transpose()?)?;
     d.set_item("colors", data.colors.map(|v| to_numpy(py, (n, 4), v.into_flattened())).transpose()?)?;
     let m = data.triangles.len();
     let tri: Vec<i64> = data.triangles.into_flattened().into_iter().map(i64::from).collect();
     d.set_item("triangles", to_numpy(py, (m, 3), tri)?)?;
-    d.set_item(
-        "material_ids",
-        to_numpy(py, m, data.material_ids.into_iter().map(|i| i as i32).collect())?,
-    )?;
+    d.set_item("material_ids", to_numpy(py, m, data.material_ids.into_iter().map(|i| i as i32).collect())?)?;
     let mut materials = Vec::new();
     for mat in data.materials {
         let md = PyDict::new(py);
         md.set_item("name", mat.name)?;
         md.set_item("diffuse", mat.diffuse.to_vec())?;
         md.set_item("texture_path", mat.texture_path.map(|p| p.display().to_string()))?;
-        let tex = mat
-            .texture
-            .map(|t| to_numpy(py, (t.height as usize, t.width as usize, 4), t.texels.as_flattened().to_vec()))
-            .transpose()?;
+        let tex =
+            mat.texture.map(|t| to_numpy(py, (t.height as usize, t.width as usize, 4), t.texels.as_flattened().to_vec())).transpose()?;
         md.set_item("texture", tex)?;
         materials.push(md);
     }
@@ -109,9 +98,7 @@ impl NativeMesh {
             material_ids,
             materials: materials.into_iter().map(material).collect::<PyResult<_>>()?,
         };
-        Ok(NativeMesh {
-            inner: persp_io::Mesh::new(data).map_err(io_to_py)?,
-        })
+        Ok(NativeMesh { inner: persp_io::Mesh::new(data).map_err(io_to_py)? })
     }
 }
 
@@ -122,12 +109,8 @@ fn material_indices(ids: &[i64], materials: usize) -> PyResult<Vec<u32>> {
     ids.iter()
         .enumerate()
         .map(|(t, &m)| {
-            u32::try_from(m).map_err(|_| {
-                errors::index(
-                    "material_ids",
-                    format!("triangle {t} uses material {m}, but there are {count} materials"),
-                )
-            })
+            u32::try_from(m)
+                .map_err(|_| errors::index("material_ids", format!("triangle {t} uses material {m}, but there are {count} materials")))
         })
         .collect()
 }
@@ -137,25 +120,13 @@ fn material((name, diffuse, tex): PyMaterial<'_>) -> PyResult<persp_io::Material
         .map(|t| -> PyResult<Arc<persp_io::Texture>> {
             let shape = t.shape();
             if shape[2] != 4 {
-                return Err(errors::value(
-                    "materials",
-                    format!("texture of {name:?}: expected (H, W, 4) uint8, got shape {shape:?}"),
-                ));
+                return Err(errors::value("materials", format!("texture of {name:?}: expected (H, W, 4) uint8, got shape {shape:?}")));
             }
             let texels: &[[u8; 4]] = bytemuck::cast_slice(t.as_slice().map_err(|_| errors::not_contiguous("materials"))?);
-            Ok(Arc::new(persp_io::Texture {
-                width: shape[1] as u32,
-                height: shape[0] as u32,
-                texels: texels.to_vec(),
-            }))
+            Ok(Arc::new(persp_io::Texture { width: shape[1] as u32, height: shape[0] as u32, texels: texels.to_vec() }))
         })
         .transpose()?;
-    Ok(persp_io::Material {
-        name,
-        diffuse,
-        texture_path: None,
-        texture,
-    })
+    Ok(persp_io::Material { name, diffuse, texture_path: None, texture })
 }
 
 /// The options of `render`, each parsed (and refused, naming it) where it is given.
@@ -209,9 +180,7 @@ fn render<'py>(
 ) -> PyResult<Rendered<'py>> {
     let (mesh, options) = (&mesh.get().inner, options.get());
     let cam = camera.resolve(persp_io::views::sphere(mesh))?;
-    let out = py
-        .detach(|| persp_io::render(mesh, &cam, options.res, &options.inner))
-        .map_err(io_to_py)?;
+    let out = py.detach(|| persp_io::render(mesh, &cam, options.res, &options.inner)).map_err(io_to_py)?;
     let d = PyDict::new(py);
     for a in out.gbuffer {
         d.set_item(a.name().to_string(), array_to_py(py, a)?)?;

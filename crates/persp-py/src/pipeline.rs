@@ -25,11 +25,7 @@ pub fn rasterize<'py>(
     out: Option<Bound<'py, Fragments>>,
 ) -> PyResult<Py<Fragments>> {
     let res = resolution(height, width)?;
-    let opts = RasterOptions {
-        cull: cull.parse::<CullMode>().map_err(to_py)?,
-        threads,
-        simd,
-    };
+    let opts = RasterOptions { cull: cull.parse::<CullMode>().map_err(to_py)?, threads, simd };
     let pos = rows::<f32, 4>(&pos, "pos")?;
     let mesh = with_index_rows!(&tri, "tri", 3, |t| ClipMesh::new(pos, t)).map_err(to_py)?;
     let into = |gbuf: GBufferMut<'_>, triangles: &mut TriangleData| persp_core::rasterize_into(&mesh, res, &opts, gbuf, triangles);
@@ -38,12 +34,8 @@ pub fn rasterize<'py>(
     {
         // Recycled memory, already faulted in: rendered into as `out=` is.
         let mut triangles = TriangleData::empty(res);
-        let gbuf = GBufferMut {
-            tri_id: &mut planes.0,
-            bary: bytemuck::cast_slice_mut(&mut planes.1),
-            depth: &mut planes.2,
-            w: &mut planes.3,
-        };
+        let gbuf =
+            GBufferMut { tri_id: &mut planes.0, bary: bytemuck::cast_slice_mut(&mut planes.1), depth: &mut planes.2, w: &mut planes.3 };
         py.detach(|| into(gbuf, &mut triangles)).map_err(to_py)?;
         return Py::new(py, Fragments::from_planes(py, res, planes, triangles)?);
     }

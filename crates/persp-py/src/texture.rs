@@ -84,11 +84,10 @@ impl Texture {
 
     /// A copy of mip level `i` as an `(H, W, C)` float32 array.
     fn level<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray3<f32>>> {
-        let level = self
-            .inner
-            .levels()
-            .get(i)
-            .ok_or_else(|| errors::index("level", format!("{i} is out of range, the texture has {} levels", self.inner.levels().len())))?;
+        let level =
+            self.inner.levels().get(i).ok_or_else(|| {
+                errors::index("level", format!("{i} is out of range, the texture has {} levels", self.inner.levels().len()))
+            })?;
         to_numpy(py, (level.height, level.width, self.inner.channels()), level.data.clone())
     }
 }
@@ -165,7 +164,8 @@ fn texture_fragments<'py>(
         {
             let mut target = out.try_readwrite().map_err(|e| errors::array_borrow("out", "must be a writable array", e))?;
             let target = target.as_slice_mut().map_err(|_| errors::not_contiguous("out"))?;
-            with_index_rows!(&tri, "tri", 3, |t| py.detach(|| texture_fragments_into(tex, view, t, uv, &sampler, threads, target))).map_err(to_py)?;
+            with_index_rows!(&tri, "tri", 3, |t| py.detach(|| texture_fragments_into(tex, view, t, uv, &sampler, threads, target)))
+                .map_err(to_py)?;
         }
         Ok(out)
     })

@@ -36,31 +36,34 @@ pub fn antialias<C: Real, P: Real, I: VertexIndex>(
     let width = scene.width;
     let mut out = color.to_vec();
     pool.install(|| {
-        out.par_chunks_mut(BAND_ROWS * width * channels).enumerate().for_each_init(<(BandHits, Vec<f64>)>::default, |(hits, sum), (band, dst)| {
-            let first = band * BAND_ROWS * width;
-            hits.fill(&scene, band * BAND_ROWS);
-            for (i, px) in dst.chunks_exact_mut(channels).enumerate() {
-                let p = first + i;
-                let mut targeted = hits.around(p, width).filter(|seen| seen.is_target()).peekable();
-                if targeted.peek().is_none() {
-                    continue;
-                }
-                let own = &color[p * channels..][..channels];
-                sum.clear();
-                sum.extend(own.iter().map(|c| c.to_f64()));
-                for seen in targeted {
-                    let other = &color[seen.other * channels..][..channels];
-                    // out += alpha (c_B - c_A), where this pixel is A or B.
-                    let alpha = if seen.is_a { seen.hit.alpha } else { -seen.hit.alpha };
-                    for ((s, o), c) in sum.iter_mut().zip(other).zip(own) {
-                        *s += alpha * (o.to_f64() - c.to_f64());
+        out.par_chunks_mut(BAND_ROWS * width * channels).enumerate().for_each_init(
+            <(BandHits, Vec<f64>)>::default,
+            |(hits, sum), (band, dst)| {
+                let first = band * BAND_ROWS * width;
+                hits.fill(&scene, band * BAND_ROWS);
+                for (i, px) in dst.chunks_exact_mut(channels).enumerate() {
+                    let p = first + i;
+                    let mut targeted = hits.around(p, width).filter(|seen| seen.is_target()).peekable();
+                    if targeted.peek().is_none() {
+                        continue;
+                    }
+                    let own = &color[p * channels..][..channels];
+                    sum.clear();
+                    sum.extend(own.iter().map(|c| c.to_f64()));
+                    for seen in targeted {
+                        let other = &color[seen.other * channels..][..channels];
+                        // out += alpha (c_B - c_A), where this pixel is A or B.
+                        let alpha = if seen.is_a { seen.hit.alpha } else { -seen.hit.alpha };
+                        for ((s, o), c) in sum.iter_mut().zip(other).zip(own) {
+                            *s += alpha * (o.to_f64() - c.to_f64());
+                        }
+                    }
+                    for (d, &s) in px.iter_mut().zip(sum.iter()) {
+                        *d = C::from_f64(s);
                     }
                 }
-                for (d, &s) in px.iter_mut().zip(sum.iter()) {
-                    *d = C::from_f64(s);
-                }
-            }
-        });
+            },
+        );
     });
     Ok(out)
 }

@@ -64,7 +64,11 @@ pub fn interpolate_backward<T: Real, I: VertexIndex>(
     threads: Option<usize>,
 ) -> Result<InterpolatedGrads> {
     if channels == 0 || !attr.len().is_multiple_of(channels) {
-        return Err(Error::Shape { arg: "attr", expected: "an (N, C) array with C >= 1".into(), got: format!("{} values in rows of {channels}", attr.len()) });
+        return Err(Error::Shape {
+            arg: "attr",
+            expected: "an (N, C) array with C >= 1".into(),
+            got: format!("{} values in rows of {channels}", attr.len()),
+        });
     }
     let vertices = attr.len() / channels;
     let tri = frags.rasterized_triangles("attr", tri, vertices)?;
@@ -85,7 +89,12 @@ pub fn interpolate_backward<T: Real, I: VertexIndex>(
     let units: Vec<Unit> = row_units(frags.res.height())
         .into_iter()
         .zip(g_bary.chunks_mut(band))
-        .map(|(rows, bary)| Unit { rows, bary, dx: dx_bands.as_mut().and_then(Iterator::next), dy: dy_bands.as_mut().and_then(Iterator::next) })
+        .map(|(rows, bary)| Unit {
+            rows,
+            bary,
+            dx: dx_bands.as_mut().and_then(Iterator::next),
+            dy: dy_bands.as_mut().and_then(Iterator::next),
+        })
         .collect();
     let pool = threads::pool(threads::thread_count(threads)?)?;
     let (bad_id, clipped) = (FirstBad::new(), FirstBad::new());

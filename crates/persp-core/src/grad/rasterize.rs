@@ -115,7 +115,11 @@ pub fn rasterize_backward<T: Real, I: VertexIndex>(
 fn check_positions(frags: &FragmentsRef, pos: &[[f32; 4]]) -> Result<()> {
     let kept = &frags.triangles.pos;
     if pos.len() != kept.len() {
-        return Err(Error::Shape { arg: "pos", expected: format!("the {} vertices that were rasterized", kept.len()), got: format!("{} vertices", pos.len()) });
+        return Err(Error::Shape {
+            arg: "pos",
+            expected: format!("the {} vertices that were rasterized", kept.len()),
+            got: format!("{} vertices", pos.len()),
+        });
     }
     if let Some(v) = pos.iter().zip(kept).position(|(a, b)| a.map(f32::to_bits) != b.map(f32::to_bits)) {
         return Err(Error::argument("pos", format!("vertex {v} is not the one the fragments were rasterized from")));
@@ -132,7 +136,14 @@ struct Run {
 }
 
 /// Adds row `row`'s pixels to `partial` (module doc); reports bad ids and non-triangle pixels.
-fn backward_row<T: Real>(frags: &FragmentsRef, g: &FragmentGrads<T>, row: usize, partial: &mut Partial, bad_id: &FirstBad, not_triangle: &FirstBad) {
+fn backward_row<T: Real>(
+    frags: &FragmentsRef,
+    g: &FragmentGrads<T>,
+    row: usize,
+    partial: &mut Partial,
+    bad_id: &FirstBad,
+    not_triangle: &FirstBad,
+) {
     let width = frags.res.width();
     let base = row * width;
     let mut cached: Option<Run> = None;

@@ -47,10 +47,8 @@ impl SegmentPiece {
 /// assert!((end[2] + end[3]).abs() < 1e-12); // on the near plane z = -w
 /// ```
 pub fn clip_segment(planes: &ClipPlanes, a: &[f32; 4], b: &[f32; 4]) -> Option<SegmentPiece> {
-    let mut ends = [
-        ClipVertex { pos: a.map(f64::from), bary: [1.0, 0.0, 0.0] },
-        ClipVertex { pos: b.map(f64::from), bary: [0.0, 1.0, 0.0] },
-    ];
+    let mut ends =
+        [ClipVertex { pos: a.map(f64::from), bary: [1.0, 0.0, 0.0] }, ClipVertex { pos: b.map(f64::from), bary: [0.0, 1.0, 0.0] }];
     let mut clipped = false;
     for plane in planes.planes() {
         let d = ends.map(|v| ClipPlanes::distance(plane, &v.pos));

@@ -154,11 +154,7 @@ fn check_size(arg: &'static str, v: f64) -> Result<()> {
 }
 
 fn check_bias(v: f64) -> Result<()> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(Error::argument("depth_bias", format!("expected a finite number, got {v}")))
-    }
+    if v.is_finite() { Ok(()) } else { Err(Error::argument("depth_bias", format!("expected a finite number, got {v}"))) }
 }
 
 /// Rasterizes segments into a new G-buffer (module doc for what each pixel holds).
@@ -282,9 +278,7 @@ fn id_offset(existing: usize, count: usize) -> Result<u32> {
     if existing + count > MAX_PRIMITIVES {
         return Err(Error::Limit {
             arg: "out",
-            msg: format!(
-                "{existing} primitives in the buffer and {count} new ones: more than the limit of {MAX_PRIMITIVES}"
-            ),
+            msg: format!("{existing} primitives in the buffer and {count} new ones: more than the limit of {MAX_PRIMITIVES}"),
         });
     }
     Ok(existing as u32)
@@ -315,14 +309,7 @@ fn draw_segments(
     Ok(Drawn { tri: segs.seg.iter().map(|&[i, j]| [i, j, j]).collect(), clipped })
 }
 
-fn draw_points(
-    pos: &[[f32; 4]],
-    res: Resolution,
-    opts: &PointOptions,
-    out: GBufferMut,
-    target: Target,
-    existing: usize,
-) -> Result<Drawn> {
+fn draw_points(pos: &[[f32; 4]], res: Resolution, opts: &PointOptions, out: GBufferMut, target: Target, existing: usize) -> Result<Drawn> {
     validate_positions("pos", pos)?;
     check_size("size", opts.size)?;
     check_bias(opts.depth_bias)?;
@@ -335,7 +322,9 @@ fn draw_points(
         }
     };
     let mut clipped = Vec::new();
-    pipeline::draw(&Lines { count: pos.len(), target, setup_one }, res, opts.threads, opts.simd, out, |chunks| clipped = clipped_pieces(chunks))?;
+    pipeline::draw(&Lines { count: pos.len(), target, setup_one }, res, opts.threads, opts.simd, out, |chunks| {
+        clipped = clipped_pieces(chunks)
+    })?;
     Ok(Drawn { tri: (0..pos.len() as u32).map(|i| [i; 3]).collect(), clipped })
 }
 

@@ -13,14 +13,7 @@ use super::setup::push_triangle;
 ///
 /// The corners are put on the sub-pixel grid *before* setup (the center snapped, then moved by
 /// `size / 2` rounded to 1/256 pixel), so the square's side is the same at every position.
-pub fn push_square(
-    ctx: &SetupContext,
-    center: [f64; 2],
-    size: f64,
-    depth: Plane,
-    id: u32,
-    out: &mut SetupBatch,
-) -> bool {
+pub fn push_square(ctx: &SetupContext, center: [f64; 2], size: f64, depth: Plane, id: u32, out: &mut SetupBatch) -> bool {
     let c = center.map(snap);
     let half = (size * HALF_PIXEL as f64).round() as i64;
     // Exact multiples of 1/256: setup snaps them back to the same integers.

@@ -108,11 +108,8 @@ impl PrimContext {
         // s at pixel (col, row), whose center is (col + 0.5, row + 0.5).
         let s = Plane { a: d[0] / len2, b: d[1] / len2, k: ((0.5 - pa[0]) * d[0] + (0.5 - pa[1]) * d[1]) / len2 };
         let (wa, wb) = (a.pos[3], b.pos[3]);
-        let piece_q = [
-            Plane { a: -s.a / wa, b: -s.b / wa, k: (1.0 - s.k) / wa },
-            Plane { a: s.a / wb, b: s.b / wb, k: s.k / wb },
-            Plane::default(),
-        ];
+        let piece_q =
+            [Plane { a: -s.a / wa, b: -s.b / wa, k: (1.0 - s.k) / wa }, Plane { a: s.a / wb, b: s.b / wb, k: s.k / wb }, Plane::default()];
         let q = [0, 1].map(|i| Plane::scaled_sum(&piece_q, [a.bary[i], b.bary[i], 0.0]));
         let depth = Plane::scaled_sum(&piece_q, [a.pos[2], b.pos[2], 0.0]);
         let id = out.next_id();
@@ -130,11 +127,7 @@ impl PrimContext {
             out.setup.clipped.push(ClippedPiece { parent, pixel, bary: [a.bary, b.bary, a.bary] });
         }
         if covered {
-            let end = |v: &ClipVertex| End {
-                bary: v.bary.map(|b| b as f32),
-                depth: (v.pos[2] / v.pos[3]) as f32,
-                w: v.pos[3] as f32,
-            };
+            let end = |v: &ClipVertex| End { bary: v.bary.map(|b| b as f32), depth: (v.pos[2] / v.pos[3]) as f32, w: v.pos[3] as f32 };
             out.planes.push(LinePlanes { q, s, ends: [end(a), end(b)], parent });
         }
     }

@@ -16,15 +16,7 @@ use super::setup::push_triangle;
 
 /// Pushes the two triangles of the rectangle around `a`-`b` (continuous pixel coordinates, `a !=
 /// b`); returns whether any can cover a pixel.
-pub fn push_quad(
-    ctx: &SetupContext,
-    a: [f64; 2],
-    b: [f64; 2],
-    width: f64,
-    depth: Plane,
-    id: u32,
-    out: &mut SetupBatch,
-) -> bool {
+pub fn push_quad(ctx: &SetupContext, a: [f64; 2], b: [f64; 2], width: f64, depth: Plane, id: u32, out: &mut SetupBatch) -> bool {
     let d = [b[0] - a[0], b[1] - a[1]];
     let scale = 0.5 * width / d[0].hypot(d[1]);
     let n = [-d[1] * scale, d[0] * scale];

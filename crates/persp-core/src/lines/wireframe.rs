@@ -18,8 +18,8 @@ use crate::fixed::ONE_PIXEL;
 use crate::fragments::{GBufferMut, TriangleData};
 use crate::input::{ClipMesh, Resolution};
 
-use crate::pipeline::{Over, Target};
 use super::{ClipSegments, LineOptions, draw_segments};
+use crate::pipeline::{Over, Target};
 
 /// Bias (NDC depth) that covers the rounding of stored depths to f32: 16 ulps at depth 1.
 pub const ROUNDING_BIAS: f64 = 16.0 * f32::EPSILON as f64;
@@ -72,13 +72,7 @@ pub fn mesh_edges(tri: &[[u32; 3]]) -> Vec<[u32; 2]> {
 /// assert!(wire > 60); // the outline and the diagonal
 /// # Ok::<(), persp_core::Error>(())
 /// ```
-pub fn draw_wireframe(
-    mesh: &ClipMesh,
-    res: Resolution,
-    opts: &LineOptions,
-    out: GBufferMut,
-    prims: &mut TriangleData,
-) -> Result<()> {
+pub fn draw_wireframe(mesh: &ClipMesh, res: Resolution, opts: &LineOptions, out: GBufferMut, prims: &mut TriangleData) -> Result<()> {
     let triangles = mesh.triangles().len();
     if prims.count() != triangles {
         return Err(Error::Shape {

@@ -82,12 +82,8 @@ impl Weights4 {
     /// ruled out the weights and `w`, only the depths are tested.
     #[target_feature(enable = "avx2")]
     #[inline]
-    pub(super) fn at<const TEST_WEIGHTS: bool>(
-        &self,
-        col: __m256d,
-        z: __m128,
-    ) -> ([__m128; 3], __m128, __m128) {
-            // Plane::at: a * col + row_part.
+    pub(super) fn at<const TEST_WEIGHTS: bool>(&self, col: __m256d, z: __m128) -> ([__m128; 3], __m128, __m128) {
+        // Plane::at: a * col + row_part.
         let q = [0, 1, 2].map(|j| _mm256_add_pd(_mm256_mul_pd(self.a[j], col), self.row_parts[j]));
         let inv = _mm256_div_pd(_mm256_set1_pd(1.0), _mm256_add_pd(_mm256_add_pd(q[0], q[1]), q[2]));
         let [x, y, zw] = q.map(|q| _mm256_cvtpd_ps(_mm256_mul_pd(q, inv)));

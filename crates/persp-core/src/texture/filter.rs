@@ -43,7 +43,6 @@ pub(super) struct Reader<'a, const C: usize, F, U, V> {
     border: [f32; C],
 }
 
-
 impl<'a, const C: usize, F, U, V> Reader<'a, C, F, U, V> {
     /// The reader of `tex` with `sampler`'s border and anisotropy limit, and the filter and wrap
     /// settings `filter` and `wrap` (the sampler's, fixed at compile time or not).

@@ -59,9 +59,7 @@ pub fn texture_fragments<I: VertexIndex>(
     exec: impl Into<Execution>,
 ) -> Result<Vec<f32>> {
     let n = frags.res.pixels() * tex.channels();
-    Vec::<f32>::new()
-        .try_reserve_exact(n)
-        .map_err(|_| Error::OutOfMemory { arg: "out", bytes: n as u128 * 4 })?;
+    Vec::<f32>::new().try_reserve_exact(n).map_err(|_| Error::OutOfMemory { arg: "out", bytes: n as u128 * 4 })?;
     // Zeroed pages come lazily from the allocator (calloc); ordinary stores suit them (`store`).
     let mut out = vec![0.0f32; n];
     run(tex, frags, tri, uv, sampler, exec.into(), &mut out, Stores::Cached)?;
@@ -267,13 +265,13 @@ mod tests {
     /// The AVX2 build must give the same bits as the portable one (no FMA contraction).
     #[test]
     fn avx2_and_portable_builds_agree_bit_for_bit() {
-        let avx2 = Avx2::detect().expect("this test needs a CPU with AVX2 (the portable build, `--no-default-features`, has no AVX2 path to test)");
+        let avx2 = Avx2::detect()
+            .expect("this test needs a CPU with AVX2 (the portable build, `--no-default-features`, has no AVX2 path to test)");
         // A receding plane: every level of detail.
         let pos = [[-1.0, -1.0, 0.0, 1.0], [1.0, -1.0, 0.0, 1.0], [20.0, 0.5, 0.99, 20.0], [-20.0, 0.5, 0.99, 20.0]];
         let tri = [[0u32, 1, 2], [0, 2, 3]];
         let (h, w) = (40, 64);
-        let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), Resolution::new(h, w).unwrap(), &RasterOptions::default())
-            .unwrap();
+        let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), Resolution::new(h, w).unwrap(), &RasterOptions::default()).unwrap();
         let uv = [[0.0, 0.0], [3.0, 0.0], [3.0, 40.0], [0.0, 40.0]];
         let faults = Faults { bad_id: AtomicUsize::new(usize::MAX), non_finite: AtomicUsize::new(usize::MAX) };
         let rows = Rows { frags: frags.view(), tri: &tri, uv: &uv, faults: &faults, simd: true };

@@ -92,4 +92,3 @@ pub(super) fn blend_sse<const C: usize, const N: usize>(t: [[f32; C]; N], w: [f3
     }
     out
 }
-

@@ -130,9 +130,7 @@ impl Texture {
         let linear: Vec<f32> = data
             .chunks_exact(channels)
             .flat_map(|texel| {
-                texel.iter().enumerate().map(move |(k, &v)| {
-                    if alpha && k == channels - 1 { v as f32 / 255.0 } else { table[v as usize] }
-                })
+                texel.iter().enumerate().map(move |(k, &v)| if alpha && k == channels - 1 { v as f32 / 255.0 } else { table[v as usize] })
             })
             .collect();
         Ok(Self::with_chain(Level { width, height, data: linear }, channels, Origin::Decoded8))

@@ -53,10 +53,7 @@ impl std::str::FromStr for Filter {
             "bilinear" => Ok(Filter::Bilinear),
             "trilinear" => Ok(Filter::Trilinear),
             "anisotropic" => Ok(Filter::Anisotropic),
-            _ => Err(Error::argument(
-                "filter",
-                format!("expected \"nearest\", \"bilinear\", \"trilinear\" or \"anisotropic\", got {s:?}"),
-            )),
+            _ => Err(Error::argument("filter", format!("expected \"nearest\", \"bilinear\", \"trilinear\" or \"anisotropic\", got {s:?}"))),
         }
     }
 }
@@ -84,10 +81,7 @@ impl Sampler {
     /// Checks the anisotropy limit and the border color.
     pub fn check(&self) -> Result<()> {
         if !(1..=MAX_ANISOTROPY).contains(&self.max_anisotropy) {
-            return Err(Error::argument(
-                "max_anisotropy",
-                format!("must be between 1 and {MAX_ANISOTROPY}, got {}", self.max_anisotropy),
-            ));
+            return Err(Error::argument("max_anisotropy", format!("must be between 1 and {MAX_ANISOTROPY}, got {}", self.max_anisotropy)));
         }
         if let Some(i) = self.border.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFinite { arg: "border", what: "component", index: i, value: format!("{}", self.border[i]) });
@@ -125,11 +119,7 @@ pub fn sample(
     if let Some((dx, dy)) = derivatives {
         for (arg, d) in [("uv_dx", dx), ("uv_dy", dy)] {
             if d.len() != uv.len() {
-                return Err(Error::Shape {
-                    arg,
-                    expected: format!("{} coordinates, as uv", uv.len()),
-                    got: format!("{}", d.len()),
-                });
+                return Err(Error::Shape { arg, expected: format!("{} coordinates, as uv", uv.len()), got: format!("{}", d.len()) });
             }
             check_finite(arg, d)?;
         }
@@ -236,7 +226,8 @@ mod tests {
     /// The AVX2 build must give the same bits as the portable one (no FMA contraction).
     #[test]
     fn avx2_and_portable_builds_agree_bit_for_bit() {
-        let avx2 = Avx2::detect().expect("this test needs a CPU with AVX2 (the portable build, `--no-default-features`, has no AVX2 path to test)");
+        let avx2 = Avx2::detect()
+            .expect("this test needs a CPU with AVX2 (the portable build, `--no-default-features`, has no AVX2 path to test)");
         let mut state = 1u32;
         let mut next = || {
             state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
@@ -245,12 +236,35 @@ mod tests {
         let n = 4000;
         let mut uv: Vec<[f32; 2]> = (0..n).map(|_| [next() * 6.0 - 3.0, next() * 6.0 - 3.0]).collect();
         // Texels at the seams of the periodic modes, and coordinates no texel is at.
-        uv[..9].copy_from_slice(&[[0.0, 0.0], [1.0, 1.0], [-1.0, 0.5], [0.999_999_9, 0.0], [-1e-8, 2.0], [3.0, -7.0], [1e30, 0.5], [0.5, f32::NAN], [f32::INFINITY, 0.0]]);
+        uv[..9].copy_from_slice(&[
+            [0.0, 0.0],
+            [1.0, 1.0],
+            [-1.0, 0.5],
+            [0.999_999_9, 0.0],
+            [-1e-8, 2.0],
+            [3.0, -7.0],
+            [1e30, 0.5],
+            [0.5, f32::NAN],
+            [f32::INFINITY, 0.0],
+        ]);
         let mut dx: Vec<[f32; 2]> = (0..n).map(|_| [next() * 0.2 - 0.1, next() * 0.02]).collect();
         let mut dy: Vec<[f32; 2]> = (0..n).map(|_| [next() * 0.01, next() * 0.5 - 0.25]).collect();
         // Footprints of zero, whole powers of two texels on a 64-texel side (a level exactly) and
         // just off them, huge, tiny, and not finite.
-        let special = [0.0, 0.0, 4.0 / 64.0, 1.0 / 64.0, 0.999_999 / 64.0, 1.000_001 / 64.0, 1e30, 1e-30, f32::INFINITY, f32::NAN, 8.0 / 64.0, -2.0 / 64.0];
+        let special = [
+            0.0,
+            0.0,
+            4.0 / 64.0,
+            1.0 / 64.0,
+            0.999_999 / 64.0,
+            1.000_001 / 64.0,
+            1e30,
+            1e-30,
+            f32::INFINITY,
+            f32::NAN,
+            8.0 / 64.0,
+            -2.0 / 64.0,
+        ];
         for (k, d) in special.into_iter().enumerate() {
             dx[20 + k] = [d, 0.0];
             dy[20 + k] = [0.0, if k % 3 == 0 { d } else { 0.5 * d }];
@@ -273,4 +287,3 @@ mod tests {
         }
     }
 }
-

@@ -25,10 +25,7 @@ impl std::str::FromStr for Wrap {
             "clamp" | "clamp_to_edge" => Ok(Wrap::ClampToEdge),
             "mirror" | "mirrored_repeat" => Ok(Wrap::Mirror),
             "border" | "clamp_to_border" => Ok(Wrap::Border),
-            _ => Err(Error::argument(
-                "wrap",
-                format!("expected \"repeat\", \"clamp\", \"mirror\" or \"border\", got {s:?}"),
-            )),
+            _ => Err(Error::argument("wrap", format!("expected \"repeat\", \"clamp\", \"mirror\" or \"border\", got {s:?}"))),
         }
     }
 }
@@ -93,7 +90,13 @@ fn within_periods(i: i64, period: i64) -> i64 {
         // complement are i mod period, for every i.
         return i & (period - 1);
     }
-    let near = if i < 0 { i + period } else if i >= period { i - period } else { i };
+    let near = if i < 0 {
+        i + period
+    } else if i >= period {
+        i - period
+    } else {
+        i
+    };
     if (0..period).contains(&near) { near } else { i.rem_euclid(period) }
 }
 

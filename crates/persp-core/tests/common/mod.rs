@@ -77,11 +77,7 @@ pub fn ray_hit(corners: &[[f32; 4]; 3], x: f64, y: f64, tri: usize) -> Option<Hi
 /// Signed NDC area orientation of a triangle as seen: > 0 counter-clockwise (front).
 pub fn facing(corners: &[[f32; 4]; 3]) -> f64 {
     let v = corners.map(|c| [c[0] as f64, c[1] as f64, c[3] as f64]);
-    let cross = [
-        v[1][1] * v[2][2] - v[1][2] * v[2][1],
-        v[1][2] * v[2][0] - v[1][0] * v[2][2],
-        v[1][0] * v[2][1] - v[1][1] * v[2][0],
-    ];
+    let cross = [v[1][1] * v[2][2] - v[1][2] * v[2][1], v[1][2] * v[2][0] - v[1][0] * v[2][2], v[1][0] * v[2][1] - v[1][1] * v[2][0]];
     v[0][0] * cross[0] + v[0][1] * cross[1] + v[0][2] * cross[2]
 }
 
@@ -158,9 +154,9 @@ pub fn compare(
         let (x, y) = pixel_ndc(res, row, col);
         let hits = hits_at(pos, tri, cull, x, y);
         let want = hits.first().map_or(-1, |h| h.tri as i32);
-        let stable = [(dx, 0.0), (-dx, 0.0), (0.0, dy), (0.0, -dy)].iter().all(|&(ox, oy)| {
-            hits_at(pos, tri, cull, x + ox, y + oy).first().map_or(-1, |h| h.tri as i32) == want
-        });
+        let stable = [(dx, 0.0), (-dx, 0.0), (0.0, dy), (0.0, -dy)]
+            .iter()
+            .all(|&(ox, oy)| hits_at(pos, tri, cull, x + ox, y + oy).first().map_or(-1, |h| h.tri as i32) == want);
         let separated = hits.len() < 2 || hits[1].depth - hits[0].depth > 1e-5;
         let got = frags.tri_id[p];
         if !(stable && separated) {
@@ -247,11 +243,7 @@ pub fn random_soup(rng: &mut Rng, count: usize, aspect: f64) -> (Vec<[f32; 4]>, 
         let center = [rng.uniform(-half, half) * aspect, rng.uniform(-half, half), -depth];
         let size = depth * [0.02, 0.1, 0.4][t % 3] * rng.uniform(0.3, 1.5);
         for _ in 0..3 {
-            let p = [
-                center[0] + rng.uniform(-size, size),
-                center[1] + rng.uniform(-size, size),
-                center[2] + rng.uniform(-size, size),
-            ];
+            let p = [center[0] + rng.uniform(-size, size), center[1] + rng.uniform(-size, size), center[2] + rng.uniform(-size, size)];
             pos.push(project(p, aspect, 1.0, 50.0));
         }
         tri.push([3 * t as u32, 3 * t as u32 + 1, 3 * t as u32 + 2]);

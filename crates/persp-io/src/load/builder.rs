@@ -23,19 +23,13 @@ pub(crate) fn merge(parts: Vec<Part>, materials: Vec<Material>) -> Result<Mesh> 
     let any_normals = parts.iter().any(|p| p.normals.is_some());
     let any_uvs = parts.iter().any(|p| p.uvs.is_some());
     let any_colors = parts.iter().any(|p| p.colors.is_some());
-    let mut data = MeshData {
-        materials,
-        ..Default::default()
-    };
+    let mut data = MeshData { materials, ..Default::default() };
     let (mut normals, mut uvs, mut colors) = (Vec::new(), Vec::new(), Vec::new());
     for part in parts {
         let offset = data.positions.len() as u32;
         let n = part.positions.len();
         if any_normals {
-            normals.extend(
-                part.normals
-                    .unwrap_or_else(|| vertex_normals(&part.positions, &part.triangles)),
-            );
+            normals.extend(part.normals.unwrap_or_else(|| vertex_normals(&part.positions, &part.triangles)));
         }
         if any_uvs {
             uvs.extend(part.uvs.unwrap_or_else(|| vec![[0.0; 2]; n]));
@@ -44,10 +38,8 @@ pub(crate) fn merge(parts: Vec<Part>, materials: Vec<Material>) -> Result<Mesh> 
             colors.extend(part.colors.unwrap_or_else(|| vec![[1.0; 4]; n]));
         }
         data.positions.extend(part.positions);
-        data.material_ids
-            .extend(std::iter::repeat_n(part.material, part.triangles.len()));
-        data.triangles
-            .extend(part.triangles.iter().map(|t| t.map(|i| i + offset)));
+        data.material_ids.extend(std::iter::repeat_n(part.material, part.triangles.len()));
+        data.triangles.extend(part.triangles.iter().map(|t| t.map(|i| i + offset)));
     }
     data.normals = any_normals.then_some(normals);
     data.uvs = any_uvs.then_some(uvs);
@@ -70,12 +62,7 @@ mod tests {
     #[test]
     fn merge_offsets_indices_and_fills_missing_attributes() {
         let tri = || vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
-        let a = Part {
-            positions: tri(),
-            uvs: Some(vec![[0.5, 0.5]; 3]),
-            triangles: vec![[0, 1, 2]],
-            ..Default::default()
-        };
+        let a = Part { positions: tri(), uvs: Some(vec![[0.5, 0.5]; 3]), triangles: vec![[0, 1, 2]], ..Default::default() };
         let b = Part {
             positions: tri(),
             normals: Some(vec![[1.0, 0.0, 0.0]; 3]),

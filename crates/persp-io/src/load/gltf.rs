@@ -25,26 +25,16 @@ pub(crate) fn load(path: &Path, bytes: &[u8], warnings: &mut Vec<String>) -> Res
     let file = gltf::Gltf::from_slice(bytes).map_err(|e| parse_error(path, e))?;
     let doc = &file.document;
     let buffers = buffers(path, base, doc, file.blob.clone())?;
-    let scene = doc
-        .default_scene()
-        .or_else(|| doc.scenes().next())
-        .ok_or_else(|| IoError::parse(path, Location::File, "the file has no scene"))?;
-    let mut ctx = Context {
-        path,
-        base,
-        buffers: &buffers,
-        warnings,
-        parts: Vec::new(),
-        images: HashMap::new(),
-    };
+    let scene =
+        doc.default_scene().or_else(|| doc.scenes().next()).ok_or_else(|| IoError::parse(path, Location::File, "the file has no scene"))?;
+    let mut ctx = Context { path, base, buffers: &buffers, warnings, parts: Vec::new(), images: HashMap::new() };
     let materials = ctx.materials(doc);
     let default = materials.len() as u32;
     // Depth-first in file order (a stack of reversed lists), so parts come out in a stable order.
     let mut stack: Vec<(gltf::Node, DMat4)> = scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
     stack.reverse();
     while let Some((node, parent)) = stack.pop() {
-        let world = parent
-            * DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
+        let world = parent * DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
                 ctx.primitive(&mesh, &prim, world, default)?;
@@ -56,23 +46,14 @@ pub(crate) fn load(path: &Path, bytes: &[u8], warnings: &mut Vec<String>) -> Res
     let mut materials = materials;
     if ctx.parts.iter().any(|p| p.material == default) {
         // The spec's default material: white, untextured.
-        materials.push(Material {
-            name: "default".into(),
-            diffuse: [1.0; 4],
-            ..Material::default()
-        });
+        materials.push(Material { name: "default".into(), diffuse: [1.0; 4], ..Material::default() });
     }
     let parts = std::mem::take(&mut ctx.parts);
     merge(parts, materials).map_err(super::in_file(path))
 }
 
 /// Reads every buffer (as `gltf::import_buffers`, but naming the buffer that fails).
-fn buffers(
-    path: &Path,
-    base: &Path,
-    doc: &gltf::Document,
-    mut blob: Option<Vec<u8>>,
-) -> Result<Vec<gltf::buffer::Data>> {
+fn buffers(path: &Path, base: &Path, doc: &gltf::Document, mut blob: Option<Vec<u8>>) -> Result<Vec<gltf::buffer::Data>> {
     doc.buffers()
         .map(|buffer| {
             let name = match buffer.source() {
@@ -84,19 +65,14 @@ fn buffers(
                     format!("buffer {} ({})", buffer.index(), base.join(uri).display())
                 }
             };
-            let data =
-                gltf::buffer::Data::from_source_and_blob(buffer.source(), Some(base), &mut blob)
-                    .map_err(|e| IoError::parse(path, Location::File, format!("{name}: {e}")))?;
+            let data = gltf::buffer::Data::from_source_and_blob(buffer.source(), Some(base), &mut blob)
+                .map_err(|e| IoError::parse(path, Location::File, format!("{name}: {e}")))?;
             // `from_source_and_blob` pads to 4 bytes; the declared length must fit the real data.
             if data.len() < buffer.length() {
                 return Err(IoError::parse(
                     path,
                     Location::File,
-                    format!(
-                        "{name}: declares {} bytes but holds {}",
-                        buffer.length(),
-                        data.len()
-                    ),
+                    format!("{name}: declares {} bytes but holds {}", buffer.length(), data.len()),
                 ));
             }
             Ok(data)
@@ -138,9 +114,7 @@ impl Context<'_> {
                 }
                 let image = info.map(|i| i.texture().source());
                 let texture_path = image.as_ref().and_then(|img| match img.source() {
-                    gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => {
-                        Some(self.base.join(uri))
-                    }
+                    gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => Some(self.base.join(uri)),
                     _ => None,
                 });
                 Material {
@@ -163,89 +137,37 @@ impl Context<'_> {
                 let (name, encoded) = match image.source() {
                     gltf::image::Source::View { view, .. } => {
                         let data = &buffers[view.buffer().index()].0;
-                        (
-                            format!("image {}", image.index()),
-                            Ok(data[view.offset()..view.offset() + view.length()].to_vec()),
-                        )
+                        (format!("image {}", image.index()), Ok(data[view.offset()..view.offset() + view.length()].to_vec()))
                     }
                     gltf::image::Source::Uri { uri, .. } => {
-                        let name = if uri.starts_with("data:") {
-                            format!("image {} (data URI)", image.index())
-                        } else {
-                            uri.to_string()
-                        };
-                        let data = gltf::buffer::Data::from_source(
-                            gltf::buffer::Source::Uri(uri),
-                            Some(base),
-                        );
+                        let name = if uri.starts_with("data:") { format!("image {} (data URI)", image.index()) } else { uri.to_string() };
+                        let data = gltf::buffer::Data::from_source(gltf::buffer::Source::Uri(uri), Some(base));
                         (name, data.map(|d| d.0).map_err(|e| e.to_string()))
                     }
                 };
-                encoded
-                    .and_then(|bytes| decode(&bytes))
-                    .map_err(|e| warnings.push(missing(path, &name, &e)))
-                    .ok()
+                encoded.and_then(|bytes| decode(&bytes)).map_err(|e| warnings.push(missing(path, &name, &e))).ok()
             })
             .clone()
     }
 
-    fn primitive(
-        &mut self,
-        mesh: &gltf::Mesh,
-        prim: &gltf::Primitive,
-        world: DMat4,
-        default: u32,
-    ) -> Result<()> {
-        let what = || {
-            format!(
-                "mesh {} ({:?}) primitive {}",
-                mesh.index(),
-                mesh.name().unwrap_or(""),
-                prim.index()
-            )
-        };
+    fn primitive(&mut self, mesh: &gltf::Mesh, prim: &gltf::Primitive, world: DMat4, default: u32) -> Result<()> {
+        let what = || format!("mesh {} ({:?}) primitive {}", mesh.index(), mesh.name().unwrap_or(""), prim.index());
         let mode = prim.mode();
-        if !matches!(
-            mode,
-            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-        ) {
-            self.warnings.push(format!(
-                "{}: {}: {mode:?} skipped (persp renders triangles)",
-                self.path.display(),
-                what()
-            ));
+        if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+            self.warnings.push(format!("{}: {}: {mode:?} skipped (persp renders triangles)", self.path.display(), what()));
             return Ok(());
         }
         let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| d.0.as_slice()));
         let positions: Vec<[f32; 3]> = reader
             .read_positions()
-            .ok_or_else(|| {
-                IoError::parse(
-                    self.path,
-                    Location::File,
-                    format!("{} has no POSITION", what()),
-                )
-            })?
-            .map(|p| {
-                world
-                    .transform_point3(DVec3::from(p.map(f64::from)))
-                    .as_vec3()
-                    .to_array()
-            })
+            .ok_or_else(|| IoError::parse(self.path, Location::File, format!("{} has no POSITION", what())))?
+            .map(|p| world.transform_point3(DVec3::from(p.map(f64::from))).as_vec3().to_array())
             .collect();
         let normal_matrix = DMat3::from_mat4(world).inverse().transpose();
-        let normals = reader.read_normals().map(|it| {
-            it.map(|n| {
-                (normal_matrix * DVec3::from(n.map(f64::from)))
-                    .normalize_or_zero()
-                    .as_vec3()
-                    .to_array()
-            })
-            .collect()
-        });
-        let uvs = reader
-            .read_tex_coords(0)
-            .map(|it| it.into_f32().map(|[u, v]| [u, 1.0 - v]).collect());
+        let normals = reader
+            .read_normals()
+            .map(|it| it.map(|n| (normal_matrix * DVec3::from(n.map(f64::from))).normalize_or_zero().as_vec3().to_array()).collect());
+        let uvs = reader.read_tex_coords(0).map(|it| it.into_f32().map(|[u, v]| [u, 1.0 - v]).collect());
         let colors = reader.read_colors(0).map(|it| it.into_rgba_f32().collect());
         let n = positions.len() as u32;
         let indices: Vec<u32> = match reader.read_indices() {
@@ -253,25 +175,14 @@ impl Context<'_> {
             None => (0..n).collect(),
         };
         if let Some(&bad) = indices.iter().find(|&&i| i >= n) {
-            return Err(IoError::parse(
-                self.path,
-                Location::File,
-                format!("{}: index {bad}, but there are {n} vertices", what()),
-            ));
+            return Err(IoError::parse(self.path, Location::File, format!("{}: index {bad}, but there are {n} vertices", what())));
         }
         let mut triangles = triangles(mode, &indices);
         if world.determinant() < 0.0 {
             triangles.iter_mut().for_each(|t| t.swap(1, 2));
         }
         let material = prim.material().index().map_or(default, |m| m as u32);
-        self.parts.push(Part {
-            positions,
-            normals,
-            uvs,
-            colors,
-            triangles,
-            material,
-        });
+        self.parts.push(Part { positions, normals, uvs, colors, triangles, material });
         Ok(())
     }
 }
@@ -281,17 +192,9 @@ impl Context<'_> {
 fn triangles(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
     match mode {
         Mode::TriangleStrip => (0..idx.len().saturating_sub(2))
-            .map(|i| {
-                if i % 2 == 0 {
-                    [idx[i], idx[i + 1], idx[i + 2]]
-                } else {
-                    [idx[i + 1], idx[i], idx[i + 2]]
-                }
-            })
+            .map(|i| if i % 2 == 0 { [idx[i], idx[i + 1], idx[i + 2]] } else { [idx[i + 1], idx[i], idx[i + 2]] })
             .collect(),
-        Mode::TriangleFan => (1..idx.len().saturating_sub(1))
-            .map(|i| [idx[0], idx[i], idx[i + 1]])
-            .collect(),
+        Mode::TriangleFan => (1..idx.len().saturating_sub(1)).map(|i| [idx[0], idx[i], idx[i + 1]]).collect(),
         _ => idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
     }
 }
@@ -302,14 +205,8 @@ mod tests {
 
     #[test]
     fn strips_and_fans_keep_winding() {
-        assert_eq!(
-            triangles(Mode::TriangleStrip, &[0, 1, 2, 3]),
-            vec![[0, 1, 2], [2, 1, 3]]
-        );
-        assert_eq!(
-            triangles(Mode::TriangleFan, &[0, 1, 2, 3]),
-            vec![[0, 1, 2], [0, 2, 3]]
-        );
+        assert_eq!(triangles(Mode::TriangleStrip, &[0, 1, 2, 3]), vec![[0, 1, 2], [2, 1, 3]]);
+        assert_eq!(triangles(Mode::TriangleFan, &[0, 1, 2, 3]), vec![[0, 1, 2], [0, 2, 3]]);
         assert_eq!(triangles(Mode::Triangles, &[0, 1, 2, 3]), vec![[0, 1, 2]]);
     }
 }

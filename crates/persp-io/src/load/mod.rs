@@ -44,20 +44,13 @@ impl MeshFormat {
     /// assert!(MeshFormat::from_path("mesh.fbx".as_ref()).unwrap_err().to_string().contains("unsupported"));
     /// ```
     pub fn from_path(path: &Path) -> Result<Self> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .unwrap_or("")
-            .to_ascii_lowercase();
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         match ext.as_str() {
             "obj" => Ok(MeshFormat::Obj),
             "ply" => Ok(MeshFormat::Ply),
             "gltf" | "glb" => Ok(MeshFormat::Gltf),
             "stl" => Ok(MeshFormat::Stl),
-            _ => Err(IoError::unsupported(
-                path,
-                format!("mesh format {ext:?} (expected .obj, .ply, .gltf, .glb or .stl)"),
-            )),
+            _ => Err(IoError::unsupported(path, format!("mesh format {ext:?} (expected .obj, .ply, .gltf, .glb or .stl)"))),
         }
     }
 }

@@ -16,12 +16,7 @@ use super::texture::TextureCache;
 use crate::error::{IoError, Location, Result};
 use crate::mesh::{Material, Mesh};
 
-const OPTIONS: tobj::LoadOptions = tobj::LoadOptions {
-    single_index: true,
-    triangulate: true,
-    ignore_points: true,
-    ignore_lines: true,
-};
+const OPTIONS: tobj::LoadOptions = tobj::LoadOptions { single_index: true, triangulate: true, ignore_points: true, ignore_lines: true };
 
 /// One `mtllib` that was read: where, and how many materials it added (in tobj's order).
 struct MtlFile {
@@ -37,15 +32,10 @@ pub(crate) fn load(path: &Path, bytes: &[u8], warnings: &mut Vec<String>) -> Res
         let mtl_path = dir.join(name);
         let result = std::fs::read(&mtl_path)
             .map_err(|e| IoError::io(&mtl_path, e))
-            .and_then(|b| {
-                tobj::load_mtl_buf(&mut &b[..]).map_err(|e| locate(&mtl_path, &b, e, mtl_fails))
-            });
+            .and_then(|b| tobj::load_mtl_buf(&mut &b[..]).map_err(|e| locate(&mtl_path, &b, e, mtl_fails)));
         match result {
             Ok(r) => {
-                read.borrow_mut().push(MtlFile {
-                    path: mtl_path,
-                    count: r.0.len(),
-                });
+                read.borrow_mut().push(MtlFile { path: mtl_path, count: r.0.len() });
                 Ok(r)
             }
             Err(e) => {
@@ -55,30 +45,18 @@ pub(crate) fn load(path: &Path, bytes: &[u8], warnings: &mut Vec<String>) -> Res
             }
         }
     };
-    let (models, materials) = tobj::load_obj_buf(&mut &bytes[..], &OPTIONS, loader)
-        .map_err(|e| locate(path, bytes, e, obj_fails))?;
+    let (models, materials) = tobj::load_obj_buf(&mut &bytes[..], &OPTIONS, loader).map_err(|e| locate(path, bytes, e, obj_fails))?;
     match failure.into_inner() {
         // A missing MTL file is like a missing texture: shade with default colors.
-        Some(IoError::Io { path: mtl, err: source }) => warnings.push(format!(
-            "{}: material library {}: {source}; using default materials",
-            path.display(),
-            mtl.display()
-        )),
+        Some(IoError::Io { path: mtl, err: source }) => {
+            warnings.push(format!("{}: material library {}: {source}; using default materials", path.display(), mtl.display()))
+        }
         Some(other) => return Err(other),
         None => {}
     }
-    let mut materials = convert_materials(
-        path,
-        materials.unwrap_or_default(),
-        &read.into_inner(),
-        warnings,
-    );
+    let mut materials = convert_materials(path, materials.unwrap_or_default(), &read.into_inner(), warnings);
     let default = materials.len() as u32;
-    let parts: Vec<Part> = models
-        .into_iter()
-        .filter(|m| !m.mesh.indices.is_empty())
-        .map(|m| part(m.mesh, default))
-        .collect();
+    let parts: Vec<Part> = models.into_iter().filter(|m| !m.mesh.indices.is_empty()).map(|m| part(m.mesh, default)).collect();
     if parts.iter().any(|p| p.material == default) {
         materials.push(Material::default());
     }
@@ -86,62 +64,30 @@ pub(crate) fn load(path: &Path, bytes: &[u8], warnings: &mut Vec<String>) -> Res
 }
 
 fn part(mesh: tobj::Mesh, default_material: u32) -> Part {
-    let triples = |v: &[f32]| {
-        v.chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect::<Vec<_>>()
-    };
+    let triples = |v: &[f32]| v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect::<Vec<_>>();
     let some = |v: Vec<[f32; 3]>| (!v.is_empty()).then_some(v);
     Part {
         positions: triples(&mesh.positions),
         normals: some(triples(&mesh.normals)),
-        uvs: (!mesh.texcoords.is_empty()).then(|| {
-            mesh.texcoords
-                .chunks_exact(2)
-                .map(|c| [c[0], c[1]])
-                .collect()
-        }),
-        colors: some(triples(&mesh.vertex_color))
-            .map(|c| c.into_iter().map(|[r, g, b]| [r, g, b, 1.0]).collect()),
-        triangles: mesh
-            .indices
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect(),
+        uvs: (!mesh.texcoords.is_empty()).then(|| mesh.texcoords.chunks_exact(2).map(|c| [c[0], c[1]]).collect()),
+        colors: some(triples(&mesh.vertex_color)).map(|c| c.into_iter().map(|[r, g, b]| [r, g, b, 1.0]).collect()),
+        triangles: mesh.indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
         material: mesh.material_id.map_or(default_material, |m| m as u32),
     }
 }
 
-fn convert_materials(
-    obj: &Path,
-    materials: Vec<tobj::Material>,
-    files: &[MtlFile],
-    warnings: &mut Vec<String>,
-) -> Vec<Material> {
+fn convert_materials(obj: &Path, materials: Vec<tobj::Material>, files: &[MtlFile], warnings: &mut Vec<String>) -> Vec<Material> {
     // Material k came from the file whose running count first exceeds k.
-    let mut sources = files
-        .iter()
-        .flat_map(|f| std::iter::repeat_n(f.path.as_path(), f.count));
+    let mut sources = files.iter().flat_map(|f| std::iter::repeat_n(f.path.as_path(), f.count));
     let mut cache = TextureCache::default();
     materials
         .into_iter()
         .map(|m| {
             let mtl = sources.next().unwrap_or(obj);
-            let texture_path = m
-                .diffuse_texture
-                .as_deref()
-                .and_then(texture_file)
-                .map(|t| mtl.parent().unwrap_or(Path::new("")).join(t));
-            let texture = texture_path
-                .as_deref()
-                .and_then(|t| cache.load(mtl, t, warnings));
+            let texture_path = m.diffuse_texture.as_deref().and_then(texture_file).map(|t| mtl.parent().unwrap_or(Path::new("")).join(t));
+            let texture = texture_path.as_deref().and_then(|t| cache.load(mtl, t, warnings));
             let [r, g, b] = m.diffuse.unwrap_or([0.8; 3]);
-            Material {
-                name: m.name,
-                diffuse: [r, g, b, m.dissolve.unwrap_or(1.0)],
-                texture_path,
-                texture,
-            }
+            Material { name: m.name, diffuse: [r, g, b, m.dissolve.unwrap_or(1.0)], texture_path, texture }
         })
         .collect()
 }
@@ -169,13 +115,7 @@ fn mtl_fails(prefix: &[u8]) -> bool {
 
 /// Turns a tobj error into one naming the line: the shortest failing prefix of whole lines.
 fn locate(path: &Path, bytes: &[u8], err: tobj::LoadError, fails: fn(&[u8]) -> bool) -> IoError {
-    let ends: Vec<usize> = bytes
-        .iter()
-        .enumerate()
-        .filter(|(_, b)| **b == b'\n')
-        .map(|(i, _)| i + 1)
-        .chain([bytes.len()])
-        .collect();
+    let ends: Vec<usize> = bytes.iter().enumerate().filter(|(_, b)| **b == b'\n').map(|(i, _)| i + 1).chain([bytes.len()]).collect();
     // Invariant: the prefix of `hi` lines fails; of `lo` lines does not (0 lines never fails).
     let (mut lo, mut hi) = (0usize, ends.len());
     if !fails(bytes) {
@@ -183,19 +123,11 @@ fn locate(path: &Path, bytes: &[u8], err: tobj::LoadError, fails: fn(&[u8]) -> b
     }
     while hi - lo > 1 {
         let mid = (lo + hi) / 2;
-        if fails(&bytes[..ends[mid - 1]]) {
-            hi = mid
-        } else {
-            lo = mid
-        }
+        if fails(&bytes[..ends[mid - 1]]) { hi = mid } else { lo = mid }
     }
     let start = if hi >= 2 { ends[hi - 2] } else { 0 };
     let text = String::from_utf8_lossy(&bytes[start..ends[hi - 1]]);
-    IoError::parse(
-        path,
-        Location::Line(hi),
-        format!("{err} in {:?}", text.trim_end()),
-    )
+    IoError::parse(path, Location::Line(hi), format!("{err} in {:?}", text.trim_end()))
 }
 
 #[cfg(test)]
@@ -203,9 +135,7 @@ mod tests {
     use super::*;
 
     fn err(text: &str) -> String {
-        load(Path::new("t.obj"), text.as_bytes(), &mut Vec::new())
-            .unwrap_err()
-            .to_string()
+        load(Path::new("t.obj"), text.as_bytes(), &mut Vec::new()).unwrap_err().to_string()
     }
 
     #[test]

@@ -13,9 +13,7 @@ use std::io::BufRead;
 use std::path::Path;
 
 use ply_rs_bw::parser::{Parser, Reader};
-use ply_rs_bw::ply::{
-    ElementDef, Encoding, Header, Property, PropertyAccess, PropertyType, ScalarType,
-};
+use ply_rs_bw::ply::{ElementDef, Encoding, Header, Property, PropertyAccess, PropertyType, ScalarType};
 
 use super::builder::fan;
 use crate::error::{IoError, Location, Result};
@@ -50,17 +48,10 @@ struct Row {
 
 impl PropertyAccess for Row {
     fn new() -> Self {
-        Row {
-            values: [0.0; 12],
-            indices: Vec::new(),
-        }
+        Row { values: [0.0; 12], indices: Vec::new() }
     }
 
-    fn set_property(
-        &mut self,
-        name: &str,
-        property: Property,
-    ) -> ply_rs_bw::ply::PropertyAccessResult {
+    fn set_property(&mut self, name: &str, property: Property) -> ply_rs_bw::ply::PropertyAccessResult {
         use Property::*;
         let list: Option<Vec<i64>> = match &property {
             ListChar(v) => Some(v.iter().map(|&i| i as i64).collect()),
@@ -87,11 +78,7 @@ impl PropertyAccess for Row {
                 Double(v) => (v, 1.0),
                 _ => return ply_rs_bw::ply::PropertyAccessResult::Ignored,
             };
-            self.values[k] = if (COLOR..COLOR + 4).contains(&k) {
-                value / max
-            } else {
-                value
-            };
+            self.values[k] = if (COLOR..COLOR + 4).contains(&k) { value / max } else { value };
         }
         ply_rs_bw::ply::PropertyAccessResult::Set
     }
@@ -114,29 +101,16 @@ impl Cursor<'_> {
 pub(crate) fn load(path: &Path, bytes: &[u8], _warnings: &mut Vec<String>) -> Result<Mesh> {
     let parser = Parser::<Row>::new();
     let mut reader = Reader::new(bytes);
-    let header = parser.read_header(&mut reader).map_err(|e| {
-        IoError::parse(
-            path,
-            e.line().map_or(Location::File, Location::Line),
-            first_line(&e.to_string()),
-        )
-    })?;
-    let mut cur = Cursor {
-        line: reader.line(),
-        rest: reader.into_inner(),
-        total: bytes.len(),
-    };
+    let header = parser
+        .read_header(&mut reader)
+        .map_err(|e| IoError::parse(path, e.line().map_or(Location::File, Location::Line), first_line(&e.to_string())))?;
+    let mut cur = Cursor { line: reader.line(), rest: reader.into_inner(), total: bytes.len() };
     check_counts(path, &header, cur.rest.len())?;
     let find = |name: &str| header.elements.get(name);
-    let vertex = find("vertex")
-        .ok_or_else(|| IoError::parse(path, Location::File, "no `vertex` element"))?;
+    let vertex = find("vertex").ok_or_else(|| IoError::parse(path, Location::File, "no `vertex` element"))?;
     for axis in ["x", "y", "z"] {
         if !vertex.properties.contains_key(axis) {
-            return Err(IoError::parse(
-                path,
-                Location::File,
-                format!("the vertex element has no `{axis}` property"),
-            ));
+            return Err(IoError::parse(path, Location::File, format!("the vertex element has no `{axis}` property")));
         }
     }
     let has = |k: usize| SLOTS[k].iter().any(|n| vertex.properties.contains_key(*n));
@@ -146,68 +120,31 @@ pub(crate) fn load(path: &Path, bytes: &[u8], _warnings: &mut Vec<String>) -> Re
         let face = name == "face";
         for i in 0..def.count {
             let at = location(&header, &cur);
-            let row = read_row(&parser, &header, def, &mut cur).map_err(|msg| {
-                IoError::parse(
-                    path,
-                    at,
-                    format!("element {name} {i} of {}: {msg}", def.count),
-                )
-            })?;
+            let row = read_row(&parser, &header, def, &mut cur)
+                .map_err(|msg| IoError::parse(path, at, format!("element {name} {i} of {}: {msg}", def.count)))?;
             if name == "vertex" {
                 vertices.push(row.values);
             } else if face {
                 let count = vertex.count;
-                if let Some(&bad) = row
-                    .indices
-                    .iter()
-                    .find(|&&v| v < 0 || v as u64 >= count as u64)
-                {
-                    return Err(IoError::parse(
-                        path,
-                        at,
-                        format!("face {i} refers to vertex {bad}, but there are {count} vertices"),
-                    ));
+                if let Some(&bad) = row.indices.iter().find(|&&v| v < 0 || v as u64 >= count as u64) {
+                    return Err(IoError::parse(path, at, format!("face {i} refers to vertex {bad}, but there are {count} vertices")));
                 }
                 let polygon: Vec<u32> = row.indices.iter().map(|&v| v as u32).collect();
                 fan(&polygon, &mut triangles);
             }
         }
     }
-    let column = |ks: std::ops::Range<usize>| -> Vec<Vec<f32>> {
-        vertices
-            .iter()
-            .map(|v| ks.clone().map(|k| v[k] as f32).collect())
-            .collect()
-    };
-    let rows3 = |k: usize| {
-        column(k..k + 3)
-            .into_iter()
-            .map(|v| [v[0], v[1], v[2]])
-            .collect::<Vec<_>>()
-    };
+    let column =
+        |ks: std::ops::Range<usize>| -> Vec<Vec<f32>> { vertices.iter().map(|v| ks.clone().map(|k| v[k] as f32).collect()).collect() };
+    let rows3 = |k: usize| column(k..k + 3).into_iter().map(|v| [v[0], v[1], v[2]]).collect::<Vec<_>>();
     let data = MeshData {
         positions: rows3(0),
         normals: (has(3) && has(4) && has(5)).then(|| rows3(3)),
         colors: (has(COLOR) && has(COLOR + 1) && has(COLOR + 2)).then(|| {
             let alpha = has(COLOR + 3);
-            vertices
-                .iter()
-                .map(|v| {
-                    [
-                        v[6] as f32,
-                        v[7] as f32,
-                        v[8] as f32,
-                        if alpha { v[9] as f32 } else { 1.0 },
-                    ]
-                })
-                .collect()
+            vertices.iter().map(|v| [v[6] as f32, v[7] as f32, v[8] as f32, if alpha { v[9] as f32 } else { 1.0 }]).collect()
         }),
-        uvs: (has(10) && has(11)).then(|| {
-            vertices
-                .iter()
-                .map(|v| [v[10] as f32, v[11] as f32])
-                .collect()
-        }),
+        uvs: (has(10) && has(11)).then(|| vertices.iter().map(|v| [v[10] as f32, v[11] as f32]).collect()),
         triangles,
         ..Default::default()
     };
@@ -222,12 +159,7 @@ fn location(header: &Header, cur: &Cursor) -> Location {
 }
 
 /// Reads one element at the cursor; errors are plain messages (the caller adds the place).
-fn read_row(
-    parser: &Parser<Row>,
-    header: &Header,
-    def: &ElementDef,
-    cur: &mut Cursor,
-) -> Result<Row, String> {
+fn read_row(parser: &Parser<Row>, header: &Header, def: &ElementDef, cur: &mut Cursor) -> Result<Row, String> {
     let result = match header.encoding {
         Encoding::Ascii => {
             let mut line = String::new();
@@ -250,11 +182,7 @@ fn read_row(
 
 /// ply-rs messages carry the offending text on later lines; one line is enough for persp's.
 fn first_line(msg: &str) -> String {
-    msg.lines()
-        .next()
-        .unwrap_or("")
-        .trim_start_matches(|c: char| c.is_ascii_digit() || c == ':' || c == ' ')
-        .to_string()
+    msg.lines().next().unwrap_or("").trim_start_matches(|c: char| c.is_ascii_digit() || c == ':' || c == ' ').to_string()
 }
 
 /// The fewest bytes an element can take: binary sums its scalar sizes (a list at least its
@@ -282,16 +210,11 @@ fn scalar_size(s: &ScalarType) -> u64 {
 fn check_counts(path: &Path, header: &Header, payload: usize) -> Result<()> {
     let mut need = 0u64;
     for (name, def) in &header.elements {
-        need = need.saturating_add(
-            (def.count as u64).saturating_mul(min_bytes(header.encoding, def).max(1)),
-        );
+        need = need.saturating_add((def.count as u64).saturating_mul(min_bytes(header.encoding, def).max(1)));
         if need > payload as u64 + 1 {
             return Err(IoError::limit(
                 path,
-                format!(
-                    "the header declares {} `{name}` elements, more than the {payload} bytes after it can hold",
-                    def.count
-                ),
+                format!("the header declares {} `{name}` elements, more than the {payload} bytes after it can hold", def.count),
             ));
         }
     }

@@ -18,10 +18,8 @@ const RECORD: u64 = 50;
 
 pub(crate) fn load(path: &Path, bytes: &[u8], warnings: &mut Vec<String>) -> Result<Mesh> {
     let len = bytes.len() as u64;
-    let claimed =
-        (len >= HEADER).then(|| u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as u64);
-    let ascii = bytes.trim_ascii_start().starts_with(b"solid")
-        && claimed.is_none_or(|n| HEADER + RECORD * n != len);
+    let claimed = (len >= HEADER).then(|| u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as u64);
+    let ascii = bytes.trim_ascii_start().starts_with(b"solid") && claimed.is_none_or(|n| HEADER + RECORD * n != len);
     if !ascii {
         let Some(n) = claimed else {
             return Err(IoError::parse(
@@ -32,19 +30,10 @@ pub(crate) fn load(path: &Path, bytes: &[u8], warnings: &mut Vec<String>) -> Res
         };
         let need = HEADER + RECORD * n;
         if need > len {
-            return Err(IoError::limit(
-                path,
-                format!(
-                    "the header declares {n} triangles ({need} bytes), but the file has {len} bytes"
-                ),
-            ));
+            return Err(IoError::limit(path, format!("the header declares {n} triangles ({need} bytes), but the file has {len} bytes")));
         }
         if need < len {
-            warnings.push(format!(
-                "{}: {} bytes after the {n} triangles the header declares were ignored",
-                path.display(),
-                len - need
-            ));
+            warnings.push(format!("{}: {} bytes after the {n} triangles the header declares were ignored", path.display(), len - need));
         }
     }
     // stl_io decides by the first line alone: give it an unambiguous one (the 80-byte binary
@@ -53,25 +42,18 @@ pub(crate) fn load(path: &Path, bytes: &[u8], warnings: &mut Vec<String>) -> Res
     if ascii {
         let body = bytes.trim_ascii_start();
         input.extend_from_slice(b"solid persp\n");
-        input.extend_from_slice(
-            &body[body.iter().position(|&b| b == b'\n').unwrap_or(body.len())..],
-        );
+        input.extend_from_slice(&body[body.iter().position(|&b| b == b'\n').unwrap_or(body.len())..]);
     } else {
         input.extend_from_slice(&[0; 80]);
         input.extend_from_slice(&bytes[80..]);
     }
     let mut cursor = Cursor::new(input);
-    let reader = stl_io::create_stl_reader(&mut cursor)
-        .map_err(|e| IoError::parse(path, Location::File, e.to_string()))?;
+    let reader = stl_io::create_stl_reader(&mut cursor).map_err(|e| IoError::parse(path, Location::File, e.to_string()))?;
     let mut vertex_of: HashMap<[u32; 3], u32> = HashMap::new();
     let mut data = MeshData::default();
     for (i, facet) in reader.enumerate() {
         let facet = facet.map_err(|e| {
-            let at = if ascii {
-                Location::Line(facet_line(bytes, i))
-            } else {
-                Location::Byte(HEADER + RECORD * i as u64)
-            };
+            let at = if ascii { Location::Line(facet_line(bytes, i)) } else { Location::Byte(HEADER + RECORD * i as u64) };
             IoError::parse(path, at, format!("facet {i}: {e}"))
         })?;
         let tri = facet.vertices.map(|v| {
@@ -105,13 +87,8 @@ mod tests {
 
     #[test]
     fn ascii_errors_name_the_facet_line() {
-        let text = format!(
-            "solid t\n{FACET}\n{}",
-            FACET.replace("vertex 1 0 0", "vertex 1 oops 0")
-        );
-        let e = load(Path::new("t.stl"), text.as_bytes(), &mut Vec::new())
-            .unwrap_err()
-            .to_string();
+        let text = format!("solid t\n{FACET}\n{}", FACET.replace("vertex 1 0 0", "vertex 1 oops 0"));
+        let e = load(Path::new("t.stl"), text.as_bytes(), &mut Vec::new()).unwrap_err().to_string();
         assert!(e.starts_with("t.stl: line 10: facet 1: "), "{e}");
     }
 
@@ -119,18 +96,13 @@ mod tests {
     fn binary_count_beyond_the_file_is_refused() {
         let mut bytes = vec![0u8; 84 + 50];
         bytes[80..84].copy_from_slice(&4_000_000_000u32.to_le_bytes());
-        let e = load(Path::new("t.stl"), &bytes, &mut Vec::new())
-            .unwrap_err()
-            .to_string();
+        let e = load(Path::new("t.stl"), &bytes, &mut Vec::new()).unwrap_err().to_string();
         assert!(e.contains("declares 4000000000 triangles"), "{e}");
     }
 
     #[test]
     fn shared_corners_are_merged() {
-        let text = format!(
-            "solid t\n{FACET}{}endsolid t\n",
-            FACET.replace("vertex 0 0 0", "vertex 1 1 0")
-        );
+        let text = format!("solid t\n{FACET}{}endsolid t\n", FACET.replace("vertex 0 0 0", "vertex 1 1 0"));
         let mesh = load(Path::new("t.stl"), text.as_bytes(), &mut Vec::new()).unwrap();
         assert_eq!(mesh.positions().len(), 4);
         assert_eq!(mesh.triangles(), &[[0, 1, 2], [3, 1, 2]]);

@@ -14,21 +14,12 @@ pub(crate) struct TextureCache {
 
 impl TextureCache {
     /// The texture at `path`, or `None` with a warning naming `owner` (the file that refers to it).
-    pub fn load(
-        &mut self,
-        owner: &Path,
-        path: &Path,
-        warnings: &mut Vec<String>,
-    ) -> Option<Arc<Texture>> {
+    pub fn load(&mut self, owner: &Path, path: &Path, warnings: &mut Vec<String>) -> Option<Arc<Texture>> {
         self.by_path
             .entry(path.to_owned())
             .or_insert_with(|| {
-                let decoded = std::fs::read(path)
-                    .map_err(|e| e.to_string())
-                    .and_then(|bytes| decode(&bytes));
-                decoded
-                    .map_err(|e| warnings.push(missing(owner, &path.display().to_string(), &e)))
-                    .ok()
+                let decoded = std::fs::read(path).map_err(|e| e.to_string()).and_then(|bytes| decode(&bytes));
+                decoded.map_err(|e| warnings.push(missing(owner, &path.display().to_string(), &e))).ok()
             })
             .clone()
     }
@@ -36,22 +27,13 @@ impl TextureCache {
 
 /// Decodes an encoded image (format guessed from its bytes) into RGBA8.
 pub(crate) fn decode(bytes: &[u8]) -> Result<Arc<Texture>, String> {
-    let image = image::load_from_memory(bytes)
-        .map_err(|e| e.to_string())?
-        .into_rgba8();
+    let image = image::load_from_memory(bytes).map_err(|e| e.to_string())?.into_rgba8();
     let (width, height) = image.dimensions();
     let texels = image.pixels().map(|p| p.0).collect();
-    Ok(Arc::new(Texture {
-        width,
-        height,
-        texels,
-    }))
+    Ok(Arc::new(Texture { width, height, texels }))
 }
 
 /// The warning for a texture that could not be used.
 pub(crate) fn missing(owner: &Path, texture: &str, why: &str) -> String {
-    format!(
-        "{}: texture {texture}: {why}; using the material's diffuse color",
-        owner.display()
-    )
+    format!("{}: texture {texture}: {why}; using the material's diffuse color", owner.display())
 }

@@ -19,10 +19,7 @@ pub(super) fn write(path: &Path, tmp: &Path, arrays: &[PerspArray], lone: bool) 
         if *size.get_or_insert((h, w)) != (h, w) {
             return Err(IoError::unsupported(
                 path,
-                format!(
-                    "array {:?} is {h} x {w}, unlike the arrays before it; one EXR layer has one size",
-                    array.name()
-                ),
+                format!("array {:?} is {h} x {w}, unlike the arrays before it; one EXR layer has one size", array.name()),
             ));
         }
         let values = array.data().to_f32();
@@ -35,16 +32,8 @@ pub(super) fn write(path: &Path, tmp: &Path, arrays: &[PerspArray], lone: bool) 
     let Some((h, w)) = size else {
         return Err(IoError::argument("arrays", "nothing to write"));
     };
-    let layer = Layer::new(
-        (w, h),
-        LayerAttributes::named("persp"),
-        Encoding::FAST_LOSSLESS,
-        AnyChannels::sort(channels),
-    );
-    Image::from_layer(layer)
-        .write()
-        .to_file(tmp)
-        .map_err(|e| IoError::io(path, std::io::Error::other(e)))
+    let layer = Layer::new((w, h), LayerAttributes::named("persp"), Encoding::FAST_LOSSLESS, AnyChannels::sort(channels));
+    Image::from_layer(layer).write().to_file(tmp).map_err(|e| IoError::io(path, std::io::Error::other(e)))
 }
 
 fn channel_name(array: &str, lone: bool, channels: usize, k: usize) -> String {

@@ -35,20 +35,13 @@ impl FileFormat {
     /// assert!(FileFormat::from_path("a.jpg".as_ref()).is_err());
     /// ```
     pub fn from_path(path: &Path) -> Result<Self> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .unwrap_or("")
-            .to_ascii_lowercase();
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         match ext.as_str() {
             "png" => Ok(FileFormat::Png),
             "exr" => Ok(FileFormat::Exr),
             "npy" => Ok(FileFormat::Npy),
             "npz" => Ok(FileFormat::Npz),
-            _ => Err(IoError::unsupported(
-                path,
-                format!("output format {ext:?} (expected .png, .exr, .npy or .npz)"),
-            )),
+            _ => Err(IoError::unsupported(path, format!("output format {ext:?} (expected .png, .exr, .npy or .npz)"))),
         }
     }
 }
@@ -58,9 +51,7 @@ pub fn save_array(path: impl AsRef<Path>, array: &Array) -> Result<()> {
     let path = path.as_ref();
     match FileFormat::from_path(path)? {
         FileFormat::Png => atomic(path, |tmp| png::write(path, tmp, array)),
-        FileFormat::Exr => atomic(path, |tmp| {
-            exr::write(path, tmp, std::slice::from_ref(array), true)
-        }),
+        FileFormat::Exr => atomic(path, |tmp| exr::write(path, tmp, std::slice::from_ref(array), true)),
         FileFormat::Npy => atomic(path, |tmp| npy::write(path, tmp, array)),
         FileFormat::Npz => save_arrays(path, std::slice::from_ref(array)),
     }
@@ -72,18 +63,14 @@ pub fn save_arrays(path: impl AsRef<Path>, arrays: &[Array]) -> Result<()> {
     match FileFormat::from_path(path)? {
         FileFormat::Npz => atomic(path, |tmp| npy::write_npz(path, tmp, arrays)),
         FileFormat::Exr => atomic(path, |tmp| exr::write(path, tmp, arrays, false)),
-        _ => Err(IoError::unsupported(
-            path,
-            "several arrays in one file need .npz or .exr",
-        )),
+        _ => Err(IoError::unsupported(path, "several arrays in one file need .npz or .exr")),
     }
 }
 
 /// Runs `write` on a temporary path beside `path`, then renames it into place (or removes it).
 fn atomic(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let tmp = temp_path(path);
-    let result =
-        write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| IoError::io(path, e)));
+    let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| IoError::io(path, e)));
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
@@ -91,19 +78,12 @@ fn atomic(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
 }
 
 fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
 /// `(H, W, C)` of an array a format needs as an image, or an error naming the file.
-fn image_shape(
-    path: &Path,
-    array: &Array,
-    channels: std::ops::RangeInclusive<usize>,
-) -> Result<(usize, usize, usize)> {
+fn image_shape(path: &Path, array: &Array, channels: std::ops::RangeInclusive<usize>) -> Result<(usize, usize, usize)> {
     match array.image_shape() {
         Some((h, w, c)) if channels.contains(&c) && h > 0 && w > 0 => Ok((h, w, c)),
         _ => Err(IoError::unsupported(
@@ -129,12 +109,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("x.png");
         let bad = Array::new("ids", vec![2, 2], ArrayData::I32(vec![0; 4])).unwrap();
-        assert!(
-            save_array(&path, &bad)
-                .unwrap_err()
-                .to_string()
-                .contains("int32")
-        );
+        assert!(save_array(&path, &bad).unwrap_err().to_string().contains("int32"));
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     }
 }

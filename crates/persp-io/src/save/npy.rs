@@ -11,41 +11,25 @@ use crate::error::{IoError, Result};
 pub(super) fn write(path: &Path, tmp: &Path, array: &Array) -> Result<()> {
     let file = std::fs::File::create(tmp).map_err(|e| IoError::io(path, e))?;
     let mut out = BufWriter::new(file);
-    encode(&mut out, array)
-        .and_then(|()| out.flush())
-        .map_err(|e| IoError::io(path, e))
+    encode(&mut out, array).and_then(|()| out.flush()).map_err(|e| IoError::io(path, e))
 }
 
 pub(super) fn write_npz(path: &Path, tmp: &Path, arrays: &[Array]) -> Result<()> {
     let io = |e: std::io::Error| IoError::io(path, e);
     let file = std::fs::File::create(tmp).map_err(io)?;
     let mut zip = zip::ZipWriter::new(BufWriter::new(file));
-    let options = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Stored)
-        .large_file(true);
+    let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored).large_file(true);
     for array in arrays {
-        zip.start_file(format!("{}.npy", array.name()), options)
-            .map_err(|e| io(std::io::Error::other(e)))?;
+        zip.start_file(format!("{}.npy", array.name()), options).map_err(|e| io(std::io::Error::other(e)))?;
         encode(&mut zip, array).map_err(io)?;
     }
-    zip.finish()
-        .map_err(|e| io(std::io::Error::other(e)))?
-        .flush()
-        .map_err(io)
+    zip.finish().map_err(|e| io(std::io::Error::other(e)))?.flush().map_err(io)
 }
 
 fn encode<W: Write>(out: &mut W, array: &Array) -> std::io::Result<()> {
     let shape: Vec<u64> = array.shape().iter().map(|&d| d as u64).collect();
-    fn put<T: npyz::AutoSerialize + Copy, W: Write>(
-        out: W,
-        shape: &[u64],
-        v: &[T],
-    ) -> std::io::Result<()> {
-        let mut w = npyz::WriteOptions::new()
-            .default_dtype()
-            .shape(shape)
-            .writer(out)
-            .begin_nd()?;
+    fn put<T: npyz::AutoSerialize + Copy, W: Write>(out: W, shape: &[u64], v: &[T]) -> std::io::Result<()> {
+        let mut w = npyz::WriteOptions::new().default_dtype().shape(shape).writer(out).begin_nd()?;
         w.extend(v.iter().copied())?;
         w.finish()
     }

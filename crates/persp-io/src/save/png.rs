@@ -8,50 +8,25 @@ use crate::error::{IoError, Result};
 
 pub(super) fn write(path: &Path, tmp: &Path, array: &Array) -> Result<()> {
     let (h, w, c) = super::image_shape(path, array, 1..=4)?;
-    let color = [
-        png::ColorType::Grayscale,
-        png::ColorType::GrayscaleAlpha,
-        png::ColorType::Rgb,
-        png::ColorType::Rgba,
-    ][c - 1];
+    let color = [png::ColorType::Grayscale, png::ColorType::GrayscaleAlpha, png::ColorType::Rgb, png::ColorType::Rgba][c - 1];
     let (depth, bytes): (png::BitDepth, Vec<u8>) = match array.data() {
         ArrayData::U8(v) => (png::BitDepth::Eight, v.clone()),
-        ArrayData::U16(v) => (
-            png::BitDepth::Sixteen,
-            v.iter().flat_map(|x| x.to_be_bytes()).collect(),
-        ),
-        ArrayData::F32(v) if c <= 2 => (
-            png::BitDepth::Sixteen,
-            v.iter()
-                .flat_map(|&x| ((x.clamp(0.0, 1.0) * 65535.0).round() as u16).to_be_bytes())
-                .collect(),
-        ),
-        ArrayData::F32(v) => (
-            png::BitDepth::Eight,
-            v.iter()
-                .map(|&x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)
-                .collect(),
-        ),
+        ArrayData::U16(v) => (png::BitDepth::Sixteen, v.iter().flat_map(|x| x.to_be_bytes()).collect()),
+        ArrayData::F32(v) if c <= 2 => {
+            (png::BitDepth::Sixteen, v.iter().flat_map(|&x| ((x.clamp(0.0, 1.0) * 65535.0).round() as u16).to_be_bytes()).collect())
+        }
+        ArrayData::F32(v) => (png::BitDepth::Eight, v.iter().map(|&x| (x.clamp(0.0, 1.0) * 255.0).round() as u8).collect()),
         ArrayData::I32(_) => {
             return Err(IoError::unsupported(
                 path,
-                format!(
-                    "PNG cannot hold int32 array {:?}; save it as .npy, .npz or .exr",
-                    array.name()
-                ),
+                format!("PNG cannot hold int32 array {:?}; save it as .npy, .npz or .exr", array.name()),
             ));
         }
     };
     if let ArrayData::F32(v) = array.data()
         && let Some(i) = v.iter().position(|x| x.is_nan())
     {
-        return Err(IoError::argument(
-            "array",
-            format!(
-                "{}: value {i} is NaN; PNG needs values in 0..=1",
-                array.name()
-            ),
-        ));
+        return Err(IoError::argument("array", format!("{}: value {i} is NaN; PNG needs values in 0..=1", array.name())));
     }
     let file = std::fs::File::create(tmp).map_err(|e| IoError::io(path, e))?;
     let mut enc = png::Encoder::new(BufWriter::new(file), w as u32, h as u32);

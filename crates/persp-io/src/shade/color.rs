@@ -13,12 +13,7 @@ pub fn viridis(t: f32) -> [f32; 3] {
         [-5.435_456, 4.645_852_6, 26.312_435],
     ];
     let t = t.clamp(0.0, 1.0);
-    std::array::from_fn(|k| {
-        C.iter()
-            .rev()
-            .fold(0.0, |acc, c| acc * t + c[k])
-            .clamp(0.0, 1.0)
-    })
+    std::array::from_fn(|k| C.iter().rev().fold(0.0, |acc, c| acc * t + c[k]).clamp(0.0, 1.0))
 }
 
 /// A color for triangle `id`: hues spaced by the golden angle, so that consecutive ids (which
@@ -53,35 +48,16 @@ mod tests {
     #[test]
     fn viridis_matches_matplotlib_endpoints_and_middle() {
         // matplotlib's table: #440154, #21918c, #fde725.
-        let hex = |h: u32| {
-            [
-                (h >> 16) as f32 / 255.0,
-                ((h >> 8) & 255) as f32 / 255.0,
-                (h & 255) as f32 / 255.0,
-            ]
-        };
-        for (t, want) in [
-            (0.0, hex(0x440154)),
-            (0.5, hex(0x21918c)),
-            (1.0, hex(0xfde725)),
-        ] {
+        let hex = |h: u32| [(h >> 16) as f32 / 255.0, ((h >> 8) & 255) as f32 / 255.0, (h & 255) as f32 / 255.0];
+        for (t, want) in [(0.0, hex(0x440154)), (0.5, hex(0x21918c)), (1.0, hex(0xfde725))] {
             let got = viridis(t);
-            assert!(
-                got.iter().zip(want).all(|(g, w)| (g - w).abs() < 0.02),
-                "{t}: {got:?} vs {want:?}"
-            );
+            assert!(got.iter().zip(want).all(|(g, w)| (g - w).abs() < 0.02), "{t}: {got:?} vs {want:?}");
         }
     }
 
     #[test]
     fn consecutive_ids_get_distinct_colors() {
-        let dist = |a: [f32; 3], b: [f32; 3]| {
-            a.iter()
-                .zip(b)
-                .map(|(x, y)| (x - y).powi(2))
-                .sum::<f32>()
-                .sqrt()
-        };
+        let dist = |a: [f32; 3], b: [f32; 3]| a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f32>().sqrt();
         for id in 0..1000 {
             assert!(dist(id_color(id), id_color(id + 1)) > 0.2, "{id}");
         }

@@ -11,11 +11,7 @@ fn glyph(c: char) -> Option<[u8; 8]> {
 /// A number in at most about 8 characters: fixed with 3 decimals in a readable range, else
 /// scientific.
 pub fn label(v: f32) -> String {
-    if v == 0.0 || (1e-2..1e4).contains(&v.abs()) {
-        format!("{v:.3}")
-    } else {
-        format!("{v:.2e}")
-    }
+    if v == 0.0 || (1e-2..1e4).contains(&v.abs()) { format!("{v:.3}") } else { format!("{v:.2e}") }
 }
 
 /// An RGBA f32 image being drawn on.
@@ -62,12 +58,7 @@ impl Canvas<'_> {
         let (x0, y0) = (0, self.height - box_h);
         self.fill(x0, y0, box_w, box_h, [0.0; 3]);
         self.text(x0 + m, y0 + m, s, &near_label);
-        self.text(
-            x0 + m + bar_w - text_w(&far_label),
-            y0 + m,
-            s,
-            &far_label,
-        );
+        self.text(x0 + m + bar_w - text_w(&far_label), y0 + m, s, &far_label);
         let bar_y = y0 + m + 10 * s;
         for i in 0..bar_w {
             // Left end is near (t = 1 in the shading map), right end far (t = 0).
@@ -95,11 +86,7 @@ mod tests {
     fn legend_draws_bar_from_near_to_far_color() {
         let (w, h) = (200, 120);
         let mut rgba = vec![0.5; w * h * 4];
-        let mut canvas = Canvas {
-            rgba: &mut rgba,
-            width: w,
-            height: h,
-        };
+        let mut canvas = Canvas { rgba: &mut rgba, width: w, height: h };
         assert!(canvas.depth_legend(1.0, 2.0, |t| [t, 0.0, 1.0 - t]));
         // s = 1, box_h = 2 + 8 + 2 + 3 + 2 = 17: the bar's first row is 120 - 17 + 2 + 10 = 115;
         // bar_w = max(2 labels * 5 chars * 8 + 4, 200 / 3) = 84; its left end is near (t = 1).
@@ -107,19 +94,8 @@ mod tests {
         assert_eq!(px(2, 115), &[1.0, 0.0, 0.0]);
         assert_eq!(px(2 + 84 - 1, 115), &[0.0, 0.0, 1.0]);
         assert_eq!(px(1, 115), &[0.0, 0.0, 0.0], "the box's margin");
-        assert_eq!(
-            px(150, 50),
-            &[0.5, 0.5, 0.5],
-            "the rest of the image is untouched"
-        );
+        assert_eq!(px(150, 50), &[0.5, 0.5, 0.5], "the rest of the image is untouched");
         let mut tiny = vec![0.0; 10 * 10 * 4];
-        assert!(
-            !Canvas {
-                rgba: &mut tiny,
-                width: 10,
-                height: 10
-            }
-            .depth_legend(1.0, 2.0, |_| [0.0; 3])
-        );
+        assert!(!Canvas { rgba: &mut tiny, width: 10, height: 10 }.depth_legend(1.0, 2.0, |_| [0.0; 3]));
     }
 }

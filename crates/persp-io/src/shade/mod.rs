@@ -42,17 +42,7 @@ pub enum Shade {
 }
 
 impl Shade {
-    pub const NAMES: [&'static str; 9] = [
-        "albedo",
-        "normals",
-        "normals-camera",
-        "depth",
-        "uv",
-        "triangle",
-        "bary",
-        "lambert",
-        "phong",
-    ];
+    pub const NAMES: [&'static str; 9] = ["albedo", "normals", "normals-camera", "depth", "uv", "triangle", "bary", "lambert", "phong"];
     const ALL: [Shade; 9] = [
         Shade::Albedo,
         Shade::Normals,
@@ -82,10 +72,7 @@ impl std::str::FromStr for Shade {
     fn from_str(s: &str) -> Result<Self> {
         match Self::NAMES.iter().position(|&n| n == s) {
             Some(i) => Ok(Self::ALL[i]),
-            None => Err(IoError::argument(
-                "shade",
-                format!("expected one of {:?}, got {s:?}", Self::NAMES),
-            )),
+            None => Err(IoError::argument("shade", format!("expected one of {:?}, got {s:?}", Self::NAMES))),
         }
     }
 }
@@ -105,10 +92,7 @@ impl std::str::FromStr for Colormap {
         match s {
             "viridis" => Ok(Colormap::Viridis),
             "gray" | "grey" => Ok(Colormap::Gray),
-            _ => Err(IoError::argument(
-                "colormap",
-                format!("expected \"viridis\" or \"gray\", got {s:?}"),
-            )),
+            _ => Err(IoError::argument("colormap", format!("expected \"viridis\" or \"gray\", got {s:?}"))),
         }
     }
 }
@@ -139,10 +123,7 @@ pub struct Surface<'a> {
 /// Checks that the mesh has what `shade` needs.
 pub fn check(shade: Shade, mesh: &Mesh) -> Result<()> {
     if shade == Shade::Uv && mesh.uvs().is_none() {
-        return Err(IoError::argument(
-            "shade",
-            "\"uv\" needs texture coordinates, and the mesh has none",
-        ));
+        return Err(IoError::argument("shade", "\"uv\" needs texture coordinates, and the mesh has none"));
     }
     Ok(())
 }
@@ -182,9 +163,7 @@ pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade) -> Vec<f32
         let n = point(s.normal, p).as_vec3();
         let rgb: [f32; 3] = match shade {
             Shade::Normals => (n * 0.5 + 0.5).to_array(),
-            Shade::NormalsCamera => {
-                (rotation.transform_vector3(n.as_dvec3()).as_vec3() * 0.5 + 0.5).to_array()
-            }
+            Shade::NormalsCamera => (rotation.transform_vector3(n.as_dvec3()).as_vec3() * 0.5 + 0.5).to_array(),
             Shade::Uv => {
                 let uv = &s.uv.expect("checked by `check`")[2 * p..2 * p + 2];
                 [uv[0] - uv[0].floor(), uv[1] - uv[1].floor(), 0.0]
@@ -198,12 +177,7 @@ pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade) -> Vec<f32
                     a.to_array()
                 } else {
                     let pos = point(s.position, p);
-                    let l = if camera.is_orthographic() {
-                        -fwd
-                    } else {
-                        (eye - pos).normalize_or_zero()
-                    }
-                    .as_vec3();
+                    let l = if camera.is_orthographic() { -fwd } else { (eye - pos).normalize_or_zero() }.as_vec3();
                     let n = if n.dot(l) < 0.0 { -n } else { n };
                     let ndl = n.dot(l).max(0.0);
                     let mut c = a * (AMBIENT + (1.0 - AMBIENT) * ndl);
@@ -237,12 +211,7 @@ fn albedo(s: &Surface, mesh: &Mesh, p: usize, t: usize) -> [f32; 4] {
 
 /// The depth image: RGBA viridis (near bright) or one gray channel plus alpha (near 0), with
 /// `depth` from [`view_depth`].
-pub fn depth_image(
-    tri_id: &[i32],
-    depth: &[f32],
-    range: Option<(f32, f32)>,
-    map: Colormap,
-) -> Vec<f32> {
+pub fn depth_image(tri_id: &[i32], depth: &[f32], range: Option<(f32, f32)>, map: Colormap) -> Vec<f32> {
     let (lo, hi) = range.unwrap_or((0.0, 1.0));
     let span = if hi > lo { hi - lo } else { 1.0 };
     let channels = if map == Colormap::Gray { 2 } else { 4 };

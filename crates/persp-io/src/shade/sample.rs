@@ -11,10 +11,15 @@ pub type Filter = texture::Filter;
 
 /// The texture's RGBA (`0..=1`, as stored: no color management) at every pixel's uv, with the
 /// uv derivatives for the level of detail. `uv`, `d_dx`, `d_dy` hold 2 values a pixel.
-pub fn sample_all(tex: &Texture, uv: &[f32], d_dx: &[f32], d_dy: &[f32], filter: Filter, threads: Option<usize>) -> crate::Result<Vec<[f32; 4]>> {
-    let flip = |v: &[f32], sign: f32, offset: f32| -> Vec<[f32; 2]> {
-        v.chunks_exact(2).map(|p| [p[0], offset + sign * p[1]]).collect()
-    };
+pub fn sample_all(
+    tex: &Texture,
+    uv: &[f32],
+    d_dx: &[f32],
+    d_dy: &[f32],
+    filter: Filter,
+    threads: Option<usize>,
+) -> crate::Result<Vec<[f32; 4]>> {
+    let flip = |v: &[f32], sign: f32, offset: f32| -> Vec<[f32; 2]> { v.chunks_exact(2).map(|p| [p[0], offset + sign * p[1]]).collect() };
     let (uv, dx, dy) = (flip(uv, -1.0, 1.0), flip(d_dx, -1.0, 0.0), flip(d_dy, -1.0, 0.0));
     let texels = tex.texels.as_flattened();
     let core = texture::Texture::from_u8(texels, tex.width as usize, tex.height as usize, 4, ColorSpace::Linear)?;

@@ -52,7 +52,10 @@ def rasterize(
 
     The GIL is released while rendering. A Fragments that another thread is drawing into (as
     ``out=``, ``over=`` or ``draw_wireframe``'s target) is refused with a ValueError naming the
-    argument, as is reading one (``interpolate``) while it is drawn into.
+    argument, as is reading one (``interpolate``) while it is drawn into. ``tri`` is copied as it
+    is checked (``interpolate``'s too), so another thread writing it during the call changes at
+    most which picture is drawn, never makes the call fail. Freeing an input during a call
+    (``ndarray.resize(..., refcheck=False)``) is unsafe, as numpy documents, and may crash.
 
     >>> import numpy as np, persp
     >>> pos = np.array([[-1, -1, 0, 1], [1.2, -1, 0, 1], [-1, 1.2, 0, 1]], np.float32)

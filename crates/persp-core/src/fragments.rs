@@ -4,9 +4,8 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use std::borrow::Cow;
 
-use crate::input::{ClipMesh, Resolution, VertexIndex, validate_indices_cow};
+use crate::input::{ClipMesh, Resolution, VertexIndex, validate_indices};
 use crate::setup::{ClippedPiece, WeightPlanes};
 use crate::viewport::Viewport;
 
@@ -213,13 +212,13 @@ impl FragmentsRef<'_> {
     /// `tri` as u32 corners, checked for what reads the G-buffer with per-vertex data `arg` of
     /// `vertices` rows: every index names a row (else `arg` is what is short: the same `tri` was
     /// rasterized), and there are as many triangles as were rasterized.
-    pub(crate) fn rasterized_triangles<'t, I: VertexIndex>(
+    pub(crate) fn rasterized_triangles<I: VertexIndex>(
         &self,
         arg: &'static str,
-        tri: &'t [[I; 3]],
+        tri: &[[I; 3]],
         vertices: usize,
-    ) -> Result<Cow<'t, [[u32; 3]]>> {
-        let tri = validate_indices_cow(arg, "triangle", tri, vertices)?;
+    ) -> Result<Vec<[u32; 3]>> {
+        let tri = validate_indices(arg, "triangle", tri, vertices)?;
         let triangles = self.triangles.count();
         if tri.len() != triangles {
             return Err(Error::Shape {

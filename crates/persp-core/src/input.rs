@@ -2,8 +2,6 @@
 //!
 //! Nothing after this module checks its input again, so each type documents what it guarantees.
 
-use std::borrow::Cow;
-
 use crate::error::{Error, Result};
 use crate::limits::{MAX_PIXELS, MAX_PRIMITIVES, MAX_SIDE, MAX_VERTICES};
 
@@ -89,88 +87,70 @@ impl std::str::FromStr for CullMode {
 pub trait VertexIndex: Copy {
     fn to_i64(self) -> i64;
 
-    /// The same indices as `u32`, without a copy, where the bits are the same (for indices
-    /// already checked to be in `0..2^31`).
-    fn as_u32<const K: usize>(_indices: &[[Self; K]]) -> Option<&[[u32; K]]> {
-        None
-    }
+    /// The index as `u32`, any value outside `0..=u32::MAX` becoming `u32::MAX` (never a valid
+    /// vertex, as there are at most `MAX_VERTICES = u32::MAX` of them), so a range check of the
+    /// result is a range check of the index.
+    fn to_u32_or_max(self) -> u32;
 }
 impl VertexIndex for i32 {
     fn to_i64(self) -> i64 {
         self as i64
     }
-    fn as_u32<const K: usize>(indices: &[[Self; K]]) -> Option<&[[u32; K]]> {
-        Some(bytemuck::cast_slice(indices))
+    fn to_u32_or_max(self) -> u32 {
+        // Negative values wrap to `2^31..`, beyond `MAX_VERTICES` too; a bit cast vectorizes.
+        self as u32
     }
 }
 impl VertexIndex for i64 {
     fn to_i64(self) -> i64 {
         self
     }
+    fn to_u32_or_max(self) -> u32 {
+        u32::try_from(self).unwrap_or(u32::MAX)
+    }
 }
 impl VertexIndex for u32 {
     fn to_i64(self) -> i64 {
         self as i64
     }
-    fn as_u32<const K: usize>(indices: &[[Self; K]]) -> Option<&[[u32; K]]> {
-        Some(indices)
+    fn to_u32_or_max(self) -> u32 {
+        self
     }
 }
 
-/// Checks that every index of every primitive is in `0..vertex_count` and converts them to `u32`.
-/// `what` names one primitive in messages ("triangle", "segment").
+/// Copies the indices to `u32`, then checks that every index of every primitive of the copy is in
+/// `0..vertex_count`. `what` names one primitive in messages ("triangle", "segment").
+///
+/// The caller's array is read once, before the check: a host language may let another thread
+/// write it while a call runs, and the values checked must be the values used, so such a write
+/// can give a wrong picture but never an index out of range.
 pub fn validate_indices<I: VertexIndex, const K: usize>(
     arg: &'static str,
     what: &'static str,
     indices: &[[I; K]],
     vertex_count: usize,
 ) -> Result<Vec<[u32; K]>> {
-    check_indices(arg, what, indices, vertex_count)?;
-    Ok(indices.iter().map(|prim| prim.map(|i| i.to_i64() as u32)).collect())
-}
-
-/// [`validate_indices`] without a copy where the index type allows it (`i32`, `u32`).
-pub fn validate_indices_cow<'a, I: VertexIndex, const K: usize>(
-    arg: &'static str,
-    what: &'static str,
-    indices: &'a [[I; K]],
-    vertex_count: usize,
-) -> Result<Cow<'a, [[u32; K]]>> {
-    match I::as_u32(indices) {
-        Some(same_bits) => {
-            check_indices(arg, what, indices, vertex_count)?;
-            Ok(Cow::Borrowed(same_bits))
-        }
-        None => validate_indices(arg, what, indices, vertex_count).map(Cow::Owned),
-    }
-}
-
-/// The checks of [`validate_indices`], allocating nothing.
-fn check_indices<I: VertexIndex, const K: usize>(
-    arg: &'static str,
-    what: &'static str,
-    indices: &[[I; K]],
-    vertex_count: usize,
-) -> Result<()> {
     if indices.len() > MAX_PRIMITIVES {
         return Err(Error::Limit { arg, msg: format!("{} {what}s is more than the limit of {MAX_PRIMITIVES}", indices.len()) });
     }
+    let mut copy = Vec::new();
+    copy.try_reserve_exact(indices.len())
+        .map_err(|_| Error::OutOfMemory { arg, bytes: indices.len() as u128 * K as u128 * 4 })?;
+    copy.extend(indices.iter().map(|prim| prim.map(I::to_u32_or_max)));
     let count = vertex_count.min(MAX_VERTICES) as u64;
-    // One branch-free pass (the largest index, negative ones wrapped to huge: it vectorizes),
-    // and the search for the culprit only if there is one: a million triangles are checked on
-    // every frame.
-    let largest = indices.as_flattened().iter().fold(0u64, |m, &i| m.max(i.to_i64() as u64));
-    if largest < count {
-        return Ok(());
+    // One branch-free pass (the largest index: it vectorizes), and the search for the culprit
+    // only if there is one: a million triangles are checked on every frame.
+    let largest = copy.as_flattened().iter().fold(0u32, |m, &i| m.max(i));
+    if (largest as u64) < count {
+        return Ok(copy);
     }
-    let bad = |prim: &[I; K]| prim.iter().any(|&i| i.to_i64() < 0 || i.to_i64() as u64 >= count);
-    match indices.iter().position(bad) {
-        None => Ok(()),
-        Some(element) => {
-            let index = indices[element].iter().map(|i| i.to_i64()).find(|&i| i < 0 || i as u64 >= count).unwrap_or(-1);
-            Err(Error::IndexOutOfRange { arg, what, element, target: "vertex", index, count: vertex_count })
-        }
-    }
+    let element = copy.iter().position(|prim| prim.iter().any(|&i| i as u64 >= count)).unwrap_or(0);
+    let k = copy[element].iter().position(|&i| i as u64 >= count).unwrap_or(0);
+    // The caller's value for the message (it shows negative and huge indices as given), unless
+    // another thread has since written a valid one there.
+    let given = indices[element][k].to_i64();
+    let index = if given < 0 || given as u64 >= count { given } else { copy[element][k] as i64 };
+    Err(Error::IndexOutOfRange { arg, what, element, target: "vertex", index, count: vertex_count })
 }
 
 /// Checks that every clip-space vertex is finite.
@@ -206,14 +186,14 @@ pub fn validate_positions(arg: &'static str, pos: &[[f32; 4]]) -> Result<()> {
 #[derive(Debug, Clone)]
 pub struct ClipMesh<'a> {
     pos: &'a [[f32; 4]],
-    /// Borrowed from the caller's `i32`/`u32` array, copied only from other index types.
-    tri: Cow<'a, [[u32; 3]]>,
+    /// Copied from the caller's array when validated (`validate_indices` says why).
+    tri: Vec<[u32; 3]>,
 }
 
 impl<'a> ClipMesh<'a> {
-    pub fn new<I: VertexIndex>(pos: &'a [[f32; 4]], tri: &'a [[I; 3]]) -> Result<Self> {
+    pub fn new<I: VertexIndex>(pos: &'a [[f32; 4]], tri: &[[I; 3]]) -> Result<Self> {
         validate_positions("pos", pos)?;
-        let tri = validate_indices_cow("tri", "triangle", tri, pos.len())?;
+        let tri = validate_indices("tri", "triangle", tri, pos.len())?;
         Ok(ClipMesh { pos, tri })
     }
 

@@ -9,7 +9,7 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::input::{VertexIndex, validate_indices_cow};
+use crate::input::{VertexIndex, validate_indices};
 use crate::limits::MAX_VERTICES;
 
 /// One triangle that has an edge, and its vertex that is not on the edge.
@@ -35,7 +35,7 @@ impl Topology {
     /// The edge table of `tri` (indices must be non-negative and fit in `u32`; which vertex array
     /// they index is checked when the table is used).
     pub fn new<I: VertexIndex>(tri: &[[I; 3]]) -> Result<Self> {
-        let tri = validate_indices_cow("tri", "triangle", tri, MAX_VERTICES)?;
+        let tri = validate_indices("tri", "triangle", tri, MAX_VERTICES)?;
         // Keys (min, max, triangle, corner) are unique, so the unstable sort is deterministic.
         let mut keys: Vec<(u32, u32, u32, u8)> = Vec::with_capacity(tri.len() * 3);
         keys.par_extend(tri.par_iter().enumerate().flat_map_iter(|(t, c)| {

@@ -4,10 +4,17 @@ Item 2: indices are validated and then used while the GIL is released, so anothe
 write the caller's ``tri`` during the call. Each call must use the values it checked: it either
 refuses an out-of-range index (IndexError) or gives exactly the picture of the indices it saw,
 never a PanicException. The reference is the same call on a private, untouched copy.
+
+Item 3: an output too large for the memory the process may use is a MemoryError naming it, not
+an abort. Each case runs in a subprocess under an address-space limit (RLIMIT_AS) set after the
+inputs exist and the worker pools are started, so only the call's own allocations meet it.
 """
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import textwrap
 import threading
 import time
 
@@ -71,3 +78,67 @@ def test_interpolate_uses_the_indices_it_checked(dtype):
     assert results, "no call finished"
     for out in results:
         np.testing.assert_array_equal(out, reference)
+
+
+_UNDER_LIMIT = """
+import resource
+import numpy as np
+import persp
+
+def vm_size():
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) * 1024 for line in f if line.startswith("VmSize:"))
+
+pos = np.array([[-1, -1, 0, 1], [3, -1, 0, 1], [-1, 3, 0, 1]], np.float32)
+persp.rasterize(pos, [[0, 1, 2]], (8, 8), threads=1)  # the pool exists before the limit
+persp.Texture(np.zeros((8, 8, 4), np.uint8))
+{setup}
+resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+try:
+    {call}
+except MemoryError as e:
+    print("MemoryError:", e)
+else:
+    print("no error")
+"""
+
+
+def _under_limit(setup, call):
+    """The output of ``call`` run in a fresh interpreter under the address-space limit that
+    ``setup`` leaves in ``limit``."""
+    code = _UNDER_LIMIT.format(setup=textwrap.dedent(setup), call=call)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, f"exit {done.returncode}: {done.stderr[-2000:]}"
+    return done.stdout
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="RLIMIT_AS and /proc are Linux's")
+@pytest.mark.parametrize(
+    "call, culprit",
+    [
+        ("persp.rasterize(pos, [[0, 1, 2]], (8192, 8192), threads=1)", "frags."),
+        ("persp.rasterize_points(pos, (8192, 8192), threads=1)", "frags."),
+        ("persp.rasterize_lines(pos, [[0, 1]], (8192, 8192), threads=1)", "frags."),
+    ],
+)
+def test_a_g_buffer_beyond_the_memory_limit_is_a_memory_error(call, culprit):
+    # The 8192 x 8192 G-buffer needs 1.5 GiB (24 bytes a pixel) on top of what the process uses.
+    out = _under_limit("limit = vm_size() + 2**30", call)
+    assert out.startswith("MemoryError:") and culprit in out, out
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="RLIMIT_AS and /proc are Linux's")
+@pytest.mark.parametrize(
+    "headroom, culprit",
+    [
+        ("2**29", "image"),  # the 1 GiB linear float copy of the image does not fit
+        ("2**30 + 2**26", "mip chain"),  # the copy fits, the first level's 512 MiB pass does not
+    ],
+)
+def test_a_texture_beyond_the_memory_limit_is_a_memory_error(headroom, culprit):
+    setup = f"""
+    image = np.full((8192, 8192, 4), 7, np.uint8)
+    limit = vm_size() + {headroom}
+    """
+    out = _under_limit(setup, "persp.Texture(image)")
+    assert out.startswith("MemoryError:") and culprit in out, out

@@ -144,8 +144,10 @@ pub fn validate_indices<I: VertexIndex, const K: usize>(
     if (largest as u64) < count {
         return Ok(copy);
     }
-    let element = copy.iter().position(|prim| prim.iter().any(|&i| i as u64 >= count)).unwrap_or(0);
-    let k = copy[element].iter().position(|&i| i as u64 >= count).unwrap_or(0);
+    // (With no vertices and no primitives, `largest` is 0 and there is no culprit.)
+    let Some((element, k)) = copy.iter().enumerate().find_map(|(e, prim)| Some((e, prim.iter().position(|&i| i as u64 >= count)?))) else {
+        return Ok(copy);
+    };
     // The caller's value for the message (it shows negative and huge indices as given), unless
     // another thread has since written a valid one there.
     let given = indices[element][k].to_i64();

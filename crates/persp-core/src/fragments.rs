@@ -3,6 +3,7 @@
 
 use rayon::prelude::*;
 
+use crate::alloc;
 use crate::error::{Error, Result};
 
 use crate::input::{ClipMesh, Resolution, VertexIndex, validate_indices};
@@ -245,17 +246,18 @@ impl FragmentsRef<'_> {
 
 impl Fragments {
     /// Planes of this size to rasterize into, zero-filled: the allocator hands out zeroed pages
-    /// lazily, so there is no extra pass over memory (rasterization writes every pixel).
-    pub fn zeroed(res: Resolution) -> Self {
+    /// lazily, so there is no extra pass over memory (rasterization writes every pixel). A plane
+    /// that cannot be allocated is an `OutOfMemory` error naming it.
+    pub fn zeroed(res: Resolution) -> Result<Self> {
         let n = res.pixels();
-        Fragments {
+        Ok(Fragments {
             res,
-            tri_id: vec![bytemuck::Zeroable::zeroed(); n],
-            bary: vec![bytemuck::Zeroable::zeroed(); n],
-            depth: vec![bytemuck::Zeroable::zeroed(); n],
-            w: vec![bytemuck::Zeroable::zeroed(); n],
+            tri_id: alloc::zeroed("frags.tri_id", n)?,
+            bary: alloc::zeroed("frags.bary", n)?,
+            depth: alloc::zeroed("frags.depth", n)?,
+            w: alloc::zeroed("frags.w", n)?,
             triangles: TriangleData::empty(res),
-        }
+        })
     }
 
     /// The planes and the per-triangle data, to render into with `rasterize_into`.

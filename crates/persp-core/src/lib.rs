@@ -28,6 +28,7 @@
 //! # Ok::<(), persp_core::Error>(())
 //! ```
 
+mod alloc;
 pub mod antialias;
 pub mod bin_entry;
 pub mod binning;

@@ -52,7 +52,7 @@ impl Default for RasterOptions {
 /// assert_eq!(frags.depth[0], 0.5);
 /// ```
 pub fn rasterize(mesh: &ClipMesh, res: Resolution, opts: &RasterOptions) -> Result<Fragments> {
-    let mut frags = Fragments::zeroed(res);
+    let mut frags = Fragments::zeroed(res)?;
     let (out, triangles) = frags.split_mut();
     render(mesh, res, opts, out, triangles, Stores::Cached, StreamPattern::StagedRows)?;
     Ok(frags)

@@ -170,7 +170,7 @@ fn check_bias(v: f64) -> Result<()> {
 /// assert_eq!(frags.tri_id[2 * 8 + 2], 0); // the first corner belongs to the segment leaving it
 /// ```
 pub fn rasterize_lines(segs: &ClipSegments, res: Resolution, opts: &LineOptions) -> Result<Fragments> {
-    let mut frags = Fragments::zeroed(res);
+    let mut frags = Fragments::zeroed(res)?;
     let (out, _) = frags.split_mut();
     frags.triangles = draw_segments(segs, res, opts, out, Target::Clear, 0)?.into_data(segs.pos, res);
     Ok(frags)
@@ -223,7 +223,7 @@ pub fn rasterize_lines_over(
 /// assert!(frags.bary.iter().zip(&frags.tri_id).all(|(b, &t)| t < 0 || *b == [1.0, 0.0, 0.0]));
 /// ```
 pub fn rasterize_points(pos: &[[f32; 4]], res: Resolution, opts: &PointOptions) -> Result<Fragments> {
-    let mut frags = Fragments::zeroed(res);
+    let mut frags = Fragments::zeroed(res)?;
     let (out, _) = frags.split_mut();
     frags.triangles = draw_points(pos, res, opts, out, Target::Clear, 0)?.into_data(pos, res);
     Ok(frags)

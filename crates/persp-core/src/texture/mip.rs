@@ -14,6 +14,8 @@
 use rayon::prelude::*;
 
 use super::Level;
+use crate::alloc;
+use crate::error::Result;
 
 /// The `(width, height)` of every level of a chain on a `width x height` base.
 pub fn chain_sizes(width: usize, height: usize) -> Vec<(usize, usize)> {
@@ -24,14 +26,14 @@ pub fn chain_sizes(width: usize, height: usize) -> Vec<(usize, usize)> {
     sizes
 }
 
-/// The full chain on `base`.
-pub fn build_chain(base: Level, channels: usize) -> Vec<Level> {
+/// The full chain on `base`, or `OutOfMemory` if a level cannot be allocated.
+pub fn build_chain(base: Level, channels: usize) -> Result<Vec<Level>> {
     let mut levels = vec![base];
     for &(w, h) in &chain_sizes(levels[0].width, levels[0].height)[1..] {
-        let next = downsample(levels.last().expect("the base level"), channels, w, h);
+        let next = downsample(levels.last().expect("the base level"), channels, w, h)?;
         levels.push(next);
     }
-    levels
+    Ok(levels)
 }
 
 /// For each of `m` new texels along a side of `n`, the source texels it covers and their weights
@@ -50,12 +52,12 @@ pub(crate) fn footprints(n: usize, m: usize) -> Vec<Vec<(usize, f32)>> {
 }
 
 /// `src` area-averaged to `width x height` (module doc).
-fn downsample(src: &Level, channels: usize, width: usize, height: usize) -> Level {
+fn downsample(src: &Level, channels: usize, width: usize, height: usize) -> Result<Level> {
     let c = channels;
     let cols = footprints(src.width, width);
     let rows = footprints(src.height, height);
     // Columns: every source row to `width` texels.
-    let mut narrow = vec![0.0f32; src.height * width * c];
+    let mut narrow: Vec<f32> = alloc::zeroed("mip chain", src.height * width * c)?;
     narrow.par_chunks_mut(width * c).zip(src.data.par_chunks(src.width * c)).for_each(|(out, row)| {
         for (texel, taps) in out.chunks_exact_mut(c).zip(&cols) {
             for &(i, w) in taps {
@@ -66,7 +68,7 @@ fn downsample(src: &Level, channels: usize, width: usize, height: usize) -> Leve
         }
     });
     // Rows: `height` output rows from the narrowed source rows.
-    let mut data = vec![0.0f32; height * width * c];
+    let mut data: Vec<f32> = alloc::zeroed("mip chain", height * width * c)?;
     data.par_chunks_mut(width * c).zip(&rows).for_each(|(out, taps)| {
         for &(j, w) in taps {
             for (o, v) in out.iter_mut().zip(&narrow[j * width * c..(j + 1) * width * c]) {
@@ -74,7 +76,7 @@ fn downsample(src: &Level, channels: usize, width: usize, height: usize) -> Leve
             }
         }
     });
-    Level { width, height, data }
+    Ok(Level { width, height, data })
 }
 
 #[cfg(test)]

@@ -32,6 +32,7 @@ pub use gbuffer::{texture_fragments, texture_fragments_into};
 pub use sample::{Filter, Sampler, UvDerivatives, sample};
 pub use wrap::Wrap;
 
+use crate::alloc;
 use crate::error::{Error, Result};
 use crate::limits::{MAX_PIXELS, MAX_SIDE};
 
@@ -127,20 +128,22 @@ impl Texture {
         check_size("image", width, height, channels, data.len())?;
         let table = decode_table(space);
         let alpha = channels.is_multiple_of(2); // LA and RGBA: the last channel is alpha
-        let linear: Vec<f32> = data
-            .chunks_exact(channels)
-            .flat_map(|texel| {
-                texel.iter().enumerate().map(move |(k, &v)| if alpha && k == channels - 1 { v as f32 / 255.0 } else { table[v as usize] })
+        let mut linear = alloc::with_capacity("image", data.len())?;
+        linear.extend(data.chunks_exact(channels).flat_map(|texel| {
+            texel.iter().enumerate().map(move |(k, &v)| {
+                if alpha && k == channels - 1 { v as f32 / 255.0 } else { table[v as usize] }
             })
-            .collect();
-        Ok(Self::with_chain(Level { width, height, data: linear }, channels, Origin::Decoded8))
+        }));
+        Self::with_chain(Level { width, height, data: linear }, channels, Origin::Decoded8)
     }
 
     /// A linear float image, `height` rows of `width` texels of `channels` values, row 0 on top.
     pub fn from_f32(data: &[f32], width: usize, height: usize, channels: usize) -> Result<Self> {
         check_size("image", width, height, channels, data.len())?;
         check_finite("image", data, channels)?;
-        Ok(Self::with_chain(Level { width, height, data: data.to_vec() }, channels, Origin::Float))
+        let mut copy = alloc::with_capacity("image", data.len())?;
+        copy.extend_from_slice(data);
+        Self::with_chain(Level { width, height, data: copy }, channels, Origin::Float)
     }
 
     /// A texture with a mip chain given level by level (OpenGL allows uploading each level),
@@ -182,8 +185,8 @@ impl Texture {
         Ok(Texture { channels, levels, origin: Origin::Levels })
     }
 
-    fn with_chain(base: Level, channels: usize, origin: Origin) -> Self {
-        Texture { channels, levels: mip::build_chain(base, channels), origin }
+    fn with_chain(base: Level, channels: usize, origin: Origin) -> Result<Self> {
+        Ok(Texture { channels, levels: mip::build_chain(base, channels)?, origin })
     }
 
     pub fn width(&self) -> usize {

@@ -62,11 +62,7 @@ pub(crate) fn check_pixels(arg: &'static str, len: usize, per_pixel: usize, frag
 
 /// `tri` as u32 corners, checked to be the triangles `frags` were rasterized from (the copy the
 /// fragments keep): the gradients refer to those.
-pub(crate) fn rasterized_tri<'t, I: VertexIndex>(
-    frags: &FragmentsRef,
-    tri: &'t [[I; 3]],
-    vertices: usize,
-) -> Result<std::borrow::Cow<'t, [[u32; 3]]>> {
+pub(crate) fn rasterized_tri<I: VertexIndex>(frags: &FragmentsRef, tri: &[[I; 3]], vertices: usize) -> Result<Vec<[u32; 3]>> {
     let tri = frags.rasterized_triangles("tri", tri, vertices)?;
     if let Some(t) = tri.iter().zip(&frags.triangles.tri).position(|(a, b)| a != b) {
         return Err(Error::argument("tri", format!("triangle {t} is not the one the fragments were rasterized from")));

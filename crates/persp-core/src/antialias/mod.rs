@@ -82,7 +82,7 @@ pub(crate) struct Scene<'a> {
     pub height: usize,
     pub tri_id: &'a [i32],
     pub depth: &'a [f32],
-    pub tri: Cow<'a, [[u32; 3]]>,
+    pub tri: Vec<[u32; 3]>,
     /// Clip-space `(x, y, w)` of every vertex.
     pub clip: Vec<[f64; 3]>,
     /// Pixel-index coordinates `(X, Y)` of every vertex with `w > 0` (pixel `(r, c)`'s centre is

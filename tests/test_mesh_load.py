@@ -35,8 +35,10 @@ def test_obj_unifies_index_streams_and_reads_the_texture(tmp_path):
     ours = persp.load_mesh(path)
     ref = trimesh.load(path, force="mesh", process=False)
     assert len(ours.triangles) == len(ref.faces)
-    # Positions + uvs per corner agree (the v/vt streams really differ at the seam).
-    assert corner_sets(ours.positions, ours.triangles, ours.uvs) == corner_sets(ref.vertices, ref.faces, ref.visual.uv)
+    # Positions + uvs per corner agree (the v/vt streams really differ at the seam); trimesh keeps
+    # OBJ's bottom-left uv origin, persp hands out the top-left one (v -> 1 - v).
+    ref_uv = np.asarray(ref.visual.uv, np.float64) * [1, -1] + [0, 1]
+    assert corner_sets(ours.positions, ours.triangles, ours.uvs) == corner_sets(ref.vertices, ref.faces, ref_uv)
     nrm = ours.normals[ours.triangles].reshape(-1, 3)
     assert np.allclose(np.linalg.norm(nrm, axis=1), 1, atol=1e-5)
     mat = ours.materials[ours.material_ids[0]]
@@ -90,11 +92,11 @@ def test_gltf_scene_with_transforms(tmp_path, glb, index_type):
     ours = persp.load_mesh(path)
     ref = trimesh.load(path).to_geometry()
     assert corner_sets(ours.positions, ours.triangles, digits=4) == corner_sets(ref.vertices, ref.faces, digits=4)
-    # glTF's top-left uv origin comes back as the generator's bottom-left uvs (the sphere is
-    # the first node in depth-first order, so its vertices come first).
+    # glTF's top-left uvs come back as stored: the generator's bottom-left uvs with v -> 1 - v
+    # (the sphere is the first node in depth-first order, so its vertices come first).
     sphere = ours.material_ids == 0
     _, _, suv, _ = meshgen.uv_sphere(*((6, 8) if index_type == 5121 else (8, 16)), 0.5)
-    assert np.allclose(ours.uvs[: len(suv)], suv, atol=1e-6)
+    assert np.allclose(ours.uvs[: len(suv)], suv * [1, -1] + [0, 1], atol=1e-6)
     assert np.array_equal(ours.materials[0].texture, texels)
     # COLOR_0 on the torus (RGB, alpha filled with 1).
     torus = np.unique(ours.triangles[~sphere])
@@ -109,7 +111,8 @@ def test_missing_texture_warns_and_falls_back(tmp_path):
     assert mesh.materials[0].texture is None
     assert mesh.materials[0].diffuse == pytest.approx((0.2, 0.4, 0.6, 1.0))
     img = persp.render(mesh, size=(16, 16), shade="albedo", background="black")
-    assert np.allclose(img[8, 8], [0.2, 0.4, 0.6], atol=1e-6)
+    # The linear Kd, sRGB-encoded (IEC 61966-2-1; all three are above the linear segment).
+    assert np.allclose(img[8, 8], 1.055 * np.array([0.2, 0.4, 0.6]) ** (1 / 2.4) - 0.055, atol=1e-6)
 
 
 def test_bad_files_raise_with_the_place(tmp_path):

@@ -19,6 +19,12 @@ import meshgen  # noqa: E402
 AMBIENT = 0.15  # persp_io::shade::AMBIENT
 
 
+def srgb_encode(x):
+    """Linear light to sRGB (IEC 61966-2-1) in float64: the lit shades' output encoding."""
+    x = np.clip(np.asarray(x, np.float64), 0, 1)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * x ** (1 / 2.4) - 0.055)
+
+
 def ray_cast(pos, tri, cam, h, w):
     """Per pixel: nearest hit triangle (-1 for none), barycentrics, smallest barycentric and
     hit point, by Moller-Trumbore in float64 from the camera through each pixel center."""
@@ -71,7 +77,8 @@ def test_lambert_sphere_matches_the_ray_cast(tmp_path):
     light = cam.eye - hit
     light /= np.linalg.norm(light, axis=-1, keepdims=True)
     ndl = np.abs(np.sum(n * light, -1))
-    want = np.array([0.9, 0.6, 0.3]) * (AMBIENT + (1 - AMBIENT) * ndl)[..., None]
+    # Linear-light shading of the linear Kd, sRGB-encoded (docs/conventions.md, colour).
+    want = srgb_encode(np.array([0.9, 0.6, 0.3]) * (AMBIENT + (1 - AMBIENT) * ndl)[..., None])
     assert np.abs(img[clear] - want[clear]).max() < 1e-4
     assert np.all(img[ids < 0][g["tri_id"][ids < 0] < 0] == 1.0)  # white background
 

@@ -1,8 +1,10 @@
 """Triangle meshes as numpy arrays: ``Mesh``, ``Material``, and ``as_mesh`` for trimesh and
 Open3D meshes and ``(vertices, faces)`` pairs.
 
-Conventions: counter-clockwise front faces; uvs with the origin at the bottom-left of the
-texture (docs/conventions.md); textures (H, W, 4) uint8 with row 0 on top.
+Conventions (docs/conventions.md): counter-clockwise front faces; uvs with the origin at the
+top-left of the texture, ``v`` down (glTF's and ``persp.texture``'s; ``load_mesh`` flips OBJ's
+and PLY's ``v``, ``as_mesh`` trimesh's); material and vertex colors linear; textures (H, W, 4)
+uint8, sRGB-encoded RGB with linear alpha, row 0 on top.
 
 >>> import numpy as np, persp
 >>> mesh = persp.Mesh(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32), np.array([[0, 1, 2]]))
@@ -25,7 +27,8 @@ __all__ = ["Mesh", "Material", "as_mesh"]
 
 @dataclass
 class Material:
-    """A diffuse color (RGBA in 0..1) and an optional (H, W, 4) uint8 texture (row 0 on top)."""
+    """A linear diffuse color (RGBA in 0..1) and an optional (H, W, 4) uint8 texture, sRGB-encoded
+    RGB with linear alpha (row 0 on top)."""
 
     diffuse: Tuple[float, float, float, float] = (0.8, 0.8, 0.8, 1.0)
     texture: Optional[np.ndarray] = None
@@ -40,7 +43,9 @@ class Mesh:
     Attributes:
         positions: (N, 3) float32.
         triangles: (M, 3) int64 vertex indices, counter-clockwise front faces.
-        normals, uvs, colors: optional (N, 3), (N, 2) and (N, 4) float32 per-vertex attributes.
+        normals, uvs, colors: optional (N, 3), (N, 2) and (N, 4) float32 per-vertex attributes
+            (uvs with the origin at the texture's top-left, as ``persp.texture`` takes them;
+            colors linear).
         material_ids: (M,) int32 index into ``materials`` per triangle.
         materials: list of ``Material`` (at least one).
     """
@@ -128,7 +133,8 @@ def as_mesh(obj: Any) -> Mesh:
         visual = getattr(obj, "visual", None)
         kind = getattr(visual, "kind", None)
         if kind == "texture" and getattr(visual, "uv", None) is not None:
-            uvs = np.asarray(visual.uv)
+            uvs = np.asarray(visual.uv, np.float32).copy()
+            uvs[:, 1] = 1.0 - uvs[:, 1]  # trimesh's origin is the bottom-left, persp's the top-left
             mat = getattr(visual, "material", None)
             image = getattr(mat, "image", None) if mat is not None else None
             if image is None and mat is not None:

@@ -47,7 +47,9 @@ def render(mesh: Any, camera: Optional[Camera] = None, size: Tuple[int, int] = (
             position, normal, uv if any, image).
 
     Returns:
-        (H, W, 3) RGB, (H, W, 4) RGBA on a transparent background, (H, W) or (H, W, 2) for gray
+        (H, W, 3) RGB (sRGB-encoded for the lit shades albedo, lambert and phong, which are
+        computed in linear light with sRGB-decoded textures; the data shades as they are),
+        (H, W, 4) RGBA on a transparent background, (H, W) or (H, W, 2) for gray
         depth; with ``gbuffer=True`` a pair (image, dict).
     """
     h, w = _convert.resolution(size, "size")

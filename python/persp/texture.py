@@ -3,8 +3,9 @@
 Conventions (docs/textures.md):
 
 - ``uv = (0, 0)`` is the **top-left** corner of the image (its first row), ``u`` to the right,
-  ``v`` down, as glTF. OBJ files (and OpenGL's ``glTexImage2D``) put ``v = 0`` at the bottom:
-  convert their coordinates with :func:`flip_v`.
+  ``v`` down, as glTF, and as every uv ``persp.load_mesh`` hands out (it flips OBJ's and PLY's
+  bottom-left ``v`` at load). Coordinates from elsewhere with ``v = 0`` at the bottom (OpenGL's
+  ``glTexImage2D``, nvdiffrast): convert them with :func:`flip_v`.
 - Texel ``(row j, col i)`` of a ``W x H`` image has its center at ``((i + 0.5)/W, (j + 0.5)/H)``.
 - Values are linear light, float32. uint8 images are sRGB-decoded by default (alpha, the last of
   2 or 4 channels, stays linear); pass ``color_space="linear"`` for data textures.

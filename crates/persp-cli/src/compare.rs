@@ -148,14 +148,11 @@ fn mesh_file(path: &str, res: Resolution) -> Result<Scene> {
     let Some(mesh_uv) = mesh.uvs() else { bail!("{path}: the mesh has no texture coordinates to compare") };
     let camera = persp_io::views::framed(&mesh, None, false, persp_io::views::DEFAULT_FOV, aspect)?;
     let clip = camera.project(mesh.positions(), Some(res))?;
-    // Mesh uvs have their origin at the bottom-left; the core's textures at the top-left.
-    let mut uv = mesh_uv.to_vec();
-    persp_core::texture::flip_v(&mut uv);
     let tex = match mesh.materials().iter().find_map(|m| m.texture.as_ref()) {
         Some(t) => Texture::from_u8(t.texels.as_flattened(), t.width as usize, t.height as usize, 4, ColorSpace::Srgb)?,
         None => checker_texture()?,
     };
-    Ok(Scene { clip, tri: mesh.triangles().to_vec(), uv: uv.into_flattened(), tex })
+    Ok(Scene { clip, tri: mesh.triangles().to_vec(), uv: mesh_uv.as_flattened().to_vec(), tex })
 }
 
 /// `[u, v]` pairs of an interleaved 2-channel buffer.

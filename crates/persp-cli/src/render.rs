@@ -6,9 +6,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use glam::{DMat4, DVec3};
-use persp_core::{Camera, CullMode, Resolution};
-use persp_io::views::{self, Lens};
-use persp_io::{Background, Colormap, FileFormat, Filter, Mesh, RenderOptions, Shade, render, save_array, save_arrays};
+use persp_core::{CullMode, Resolution};
+use persp_io::views;
+use persp_io::{Background, Camera, Colormap, FileFormat, Filter, Lens, Mesh, RenderOptions, Shade, render, save_array, save_arrays};
 
 use crate::demo::parse_size;
 
@@ -192,7 +192,9 @@ fn cameras(args: &Args, mesh: &Mesh) -> Result<(Vec<Camera>, (usize, usize))> {
     if let Some(k) = args.intrinsics {
         let size = args.size.context("--intrinsics needs --size WIDTHxHEIGHT (the image the intrinsics are for)")?;
         let ext = args.extrinsics.unwrap_or(DMat4::IDENTITY);
-        return Ok((vec![views::opencv(mesh, k, size, ext, planes)?], size));
+        let [fx, fy, cx, cy] = k;
+        let lens = Lens::pinhole(fx, fy, cx, cy, size.0, size.1)?;
+        return Ok((vec![views::opencv(mesh, lens, ext, planes)?], size));
     }
     let (width, height) = args.size.unwrap_or((512, 512));
     let aspect = width as f64 / height as f64;
@@ -207,9 +209,9 @@ fn cameras(args: &Args, mesh: &Mesh) -> Result<(Vec<Camera>, (usize, usize))> {
         views::orbit(mesh, n, dir, ortho, args.fov, aspect)?
     } else if let Some(eye) = args.eye {
         let lens = match args.ortho {
-            Some(h) if h > 0.0 => Lens::Orthographic(h),
-            Some(_) => Lens::Orthographic(2.2 * views::sphere(mesh).1),
-            None => Lens::Perspective(args.fov),
+            Some(h) if h > 0.0 => Lens::orthographic(h)?,
+            Some(_) => Lens::orthographic(2.2 * views::sphere(mesh).1)?,
+            None => Lens::perspective(args.fov)?,
         };
         vec![views::look_at(mesh, eye, args.target, Some(args.up), lens, planes)?]
     } else {

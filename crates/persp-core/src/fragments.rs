@@ -212,13 +212,9 @@ pub struct FragmentsRef<'a> {
 impl FragmentsRef<'_> {
     /// `tri` as u32 corners, checked for what reads the G-buffer with per-vertex data `arg` of
     /// `vertices` rows: every index names a row (else `arg` is what is short: the same `tri` was
-    /// rasterized), and there are as many triangles as were rasterized.
-    pub(crate) fn rasterized_triangles<I: VertexIndex>(
-        &self,
-        arg: &'static str,
-        tri: &[[I; 3]],
-        vertices: usize,
-    ) -> Result<Vec<[u32; 3]>> {
+    /// rasterized), and `tri` holds the very indices that were rasterized, since the weights and
+    /// derivative planes come from the stored copy and the attribute rows from `tri`.
+    pub(crate) fn rasterized_triangles<I: VertexIndex>(&self, arg: &'static str, tri: &[[I; 3]], vertices: usize) -> Result<Vec<[u32; 3]>> {
         let tri = validate_indices(arg, "triangle", tri, vertices)?;
         let triangles = self.triangles.count();
         if tri.len() != triangles {
@@ -227,6 +223,15 @@ impl FragmentsRef<'_> {
                 expected: format!("the {triangles} triangles that were rasterized"),
                 got: format!("{} triangles", tri.len()),
             });
+        }
+        if let Some(t) = tri.iter().zip(&self.triangles.tri).position(|(a, b)| a != b) {
+            return Err(Error::argument(
+                "tri",
+                format!(
+                    "triangle {t} is {:?}, but {:?} was rasterized: pass the triangles that were rasterized",
+                    tri[t], self.triangles.tri[t]
+                ),
+            ));
         }
         Ok(tri)
     }

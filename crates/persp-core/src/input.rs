@@ -134,8 +134,7 @@ pub fn validate_indices<I: VertexIndex, const K: usize>(
         return Err(Error::Limit { arg, msg: format!("{} {what}s is more than the limit of {MAX_PRIMITIVES}", indices.len()) });
     }
     let mut copy = Vec::new();
-    copy.try_reserve_exact(indices.len())
-        .map_err(|_| Error::OutOfMemory { arg, bytes: indices.len() as u128 * K as u128 * 4 })?;
+    copy.try_reserve_exact(indices.len()).map_err(|_| Error::OutOfMemory { arg, bytes: indices.len() as u128 * K as u128 * 4 })?;
     copy.extend(indices.iter().map(|prim| prim.map(I::to_u32_or_max)));
     let count = vertex_count.min(MAX_VERTICES) as u64;
     // One branch-free pass (the largest index: it vectorizes), and the search for the culprit

@@ -16,7 +16,8 @@
 //! [`pipeline`] is the only module that calls them in order. Built on them:
 //! [`derivatives`] (analytic screen-space derivatives of interpolated attributes), [`texture`]
 //! (mip-mapped, anisotropic sampling), [`lines`] (segments and points through the same tiles
-//! and depth test), [`camera`] (look-at, orthographic, OpenCV pinhole to clip space).
+//! and depth test). Cameras are not the core's business: it takes clip space (`persp_io::camera`
+//! has the camera model).
 //!
 //! ```
 //! use persp_core::*;
@@ -32,7 +33,6 @@ mod alloc;
 pub mod antialias;
 pub mod bin_entry;
 pub mod binning;
-pub mod camera;
 pub mod clip;
 pub mod derivatives;
 pub mod edge;
@@ -54,12 +54,9 @@ pub mod texture;
 pub mod threads;
 pub mod viewport;
 
-pub use camera::{Camera, Projection};
 pub use derivatives::{Interpolated, interpolate_with_derivatives};
 pub use error::{Error, ErrorKind, Result};
 pub use fragments::{Fragments, FragmentsRef, GBufferMut, TriangleData};
-/// The vector types of [`camera`]'s API.
-pub use glam;
 pub use grad::{
     FragmentGrads, InterpolateGrads, InterpolatedGrads, TextureGradients, interpolate_backward, rasterize_backward, texture_backward,
 };

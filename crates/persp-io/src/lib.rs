@@ -3,7 +3,8 @@
 //! - [`load_mesh`]: OBJ (+MTL), PLY, glTF 2.0 and STL into one [`Mesh`] ([`load`](mod@load)
 //!   says what each format supports).
 //!
-//! - [`render`]: a mesh and a [`persp_core::Camera`] to a shaded image ([`shade`] lists the
+//! - [`camera`]: the camera model (look-at, orthographic, OpenCV pinhole) to clip space.
+//! - [`render`]: a mesh and a [`Camera`] to a shaded image ([`shade`] lists the
 //!   modes) and its G-buffer.
 //! - [`views`]: default framing, orbits and camera files (JSON) for a mesh.
 //! - [`save_array`], [`save_arrays`]: PNG, EXR, NPY and NPZ ([`save`] has the table).
@@ -11,6 +12,7 @@
 //! Errors ([`IoError`]) name the file and the line or byte offset at fault.
 
 pub mod array;
+pub mod camera;
 pub mod error;
 pub mod load;
 pub mod mesh;
@@ -20,7 +22,10 @@ pub mod shade;
 pub mod views;
 
 pub use array::{Array, ArrayData};
+pub use camera::{Camera, Lens, Projection};
 pub use error::{IoError, Location, Result};
+/// The vector types of [`camera`]'s API.
+pub use glam;
 pub use load::{Loaded, MeshFormat, load_mesh};
 pub use mesh::{Material, Mesh, MeshData, Texture};
 pub use render::{Background, RenderOptions, Rendered, render};

@@ -1,9 +1,11 @@
 //! The one mesh type every loader produces and every renderer consumes.
 //!
 //! Conventions (the same for every file format, converted at load time):
-//! - `uvs` have their origin at the **bottom-left** of the texture (OBJ's and PLY's convention;
-//!   glTF's top-left `v` is flipped on load, as trimesh does);
-//! - colors are RGBA in `0..=1`, shaded as stored (persp does no color management);
+//! - `uvs` have their origin at the **top-left** of the texture, `v` growing down the image
+//!   (glTF's convention and `persp_core::texture`'s; OBJ's and PLY's bottom-left `v` is flipped
+//!   on load), so a mesh's uvs index its textures with no further flip;
+//! - material and vertex colors are linear-light RGBA in `0..=1` (glTF's rule); texture images
+//!   are sRGB-encoded color (decoded when sampled, `shade`'s module doc);
 //! - front faces are counter-clockwise seen from outside (glTF nodes with a mirroring transform
 //!   get their triangles reversed to keep this).
 
@@ -14,7 +16,8 @@ use persp_core::Error;
 
 use crate::error::Result;
 
-/// An RGBA8 image as decoded from its file; row 0 is the top of the image.
+/// An RGBA8 image as decoded from its file; row 0 is the top of the image. RGB is sRGB-encoded
+/// color, alpha linear coverage.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Texture {
     pub width: u32,
@@ -27,7 +30,7 @@ pub struct Texture {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Material {
     pub name: String,
-    /// OBJ `Kd` with `d` as alpha, glTF `baseColorFactor`, RGBA in `0..=1`.
+    /// OBJ `Kd` with `d` as alpha, glTF `baseColorFactor`: linear RGBA in `0..=1`.
     pub diffuse: [f32; 4],
     /// Where the file says the diffuse texture is (resolved against the file that names it).
     pub texture_path: Option<PathBuf>,

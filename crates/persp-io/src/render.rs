@@ -2,7 +2,7 @@
 //! shade, composite over the background. What the CLI and the Python `persp.render` call.
 
 use persp_core::{
-    Attributes, Camera, ClipMesh, CullMode, InterpMode, RasterOptions, Resolution,
+    Attributes, ClipMesh, CullMode, InterpMode, RasterOptions, Resolution,
     derivatives::interpolate_with_derivatives,
     interpolate,
     lines::{LineOptions, draw_wireframe},
@@ -10,6 +10,7 @@ use persp_core::{
 };
 
 use crate::array::{Array, ArrayData};
+use crate::camera::Camera;
 use crate::error::{IoError, Result};
 use crate::mesh::{Mesh, face_normal};
 use crate::shade::legend::Canvas;
@@ -100,7 +101,8 @@ pub struct Rendered {
 ///
 /// ```
 /// use persp_io::{Mesh, MeshData, RenderOptions, render};
-/// use persp_core::{Camera, Projection, Resolution, glam::DVec3};
+/// use persp_io::{Camera, Projection, glam::DVec3};
+/// use persp_core::Resolution;
 /// let mesh = Mesh::new(MeshData {
 ///     positions: vec![[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]],
 ///     triangles: vec![[0, 1, 2]],

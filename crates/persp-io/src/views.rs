@@ -21,9 +21,9 @@
 
 use std::path::Path;
 
-use persp_core::glam::{DMat3, DMat4, DQuat, DVec3};
-use persp_core::{Camera, Projection};
+use glam::{DMat3, DMat4, DQuat, DVec3};
 
+use crate::camera::{self, Camera, Lens, Projection};
 use crate::error::{IoError, Location, Result};
 use crate::mesh::Mesh;
 
@@ -55,8 +55,8 @@ pub fn depth_planes(view: &DMat4, (center, radius): (DVec3, f64)) -> (f64, f64) 
 pub fn framed(mesh: &Mesh, direction: Option<DVec3>, ortho: bool, fov: f64, aspect: f64) -> Result<Camera> {
     let (center, radius) = sphere(mesh);
     let radius = radius * FRAME_MARGIN;
-    let projection = if ortho { Projection::orthographic(1.0, 0.0, 1.0)? } else { Projection::perspective(fov, 0.1, 1.0)? };
-    Ok(Camera::fit_sphere(center, radius, direction.unwrap_or(DEFAULT_DIRECTION), DVec3::Y, projection, aspect)?)
+    let lens = if ortho { Lens::orthographic(1.0)? } else { Lens::perspective(fov)? };
+    Camera::fit_sphere(center, radius, direction.unwrap_or(DEFAULT_DIRECTION), DVec3::Y, lens, aspect)
 }
 
 /// `n` framed cameras evenly spaced around the vertical (+y) axis through the mesh's center,
@@ -81,44 +81,22 @@ pub fn look_at(
     planes: (Option<f64>, Option<f64>),
 ) -> Result<Camera> {
     let s = sphere(mesh);
-    let probe = Camera::look_at(eye, target.unwrap_or(s.0), up.unwrap_or(DVec3::Y), Projection::perspective(DEFAULT_FOV, 0.1, 1.0)?)?;
-    let (near, far) = fitted_planes(&probe.view, s, planes, matches!(lens, Lens::Orthographic(_)));
-    let projection = match lens {
-        Lens::Perspective(fov) => Projection::perspective(fov, near, far)?,
-        Lens::Orthographic(height) => Projection::orthographic(height, near, far)?,
-    };
-    Ok(Camera { view: probe.view, projection })
+    let view = camera::look_at_view(eye, target.unwrap_or(s.0), up.unwrap_or(DVec3::Y))?;
+    fitted(view, lens, s, planes)
 }
 
-/// An OpenCV camera (`world_to_camera` in OpenCV's frame) with depth planes fitted unless given.
-pub fn opencv(
-    mesh: &Mesh,
-    k: [f64; 4],
-    size: (usize, usize),
-    world_to_camera: DMat4,
-    planes: (Option<f64>, Option<f64>),
-) -> Result<Camera> {
-    let [fx, fy, cx, cy] = k;
-    let probe = Camera::from_opencv(world_to_camera, Projection::pinhole(fx, fy, cx, cy, size.0, size.1, 0.1, 1.0)?)?;
-    let (near, far) = fitted_planes(&probe.view, sphere(mesh), planes, false);
-    Ok(Camera { projection: Projection::pinhole(fx, fy, cx, cy, size.0, size.1, near, far)?, ..probe })
+/// An OpenCV camera (`world_to_camera` in OpenCV's frame, `lens` a pinhole) with depth planes
+/// fitted to the mesh unless given.
+pub fn opencv(mesh: &Mesh, lens: Lens, world_to_camera: DMat4, planes: (Option<f64>, Option<f64>)) -> Result<Camera> {
+    fitted(camera::view_from_opencv(world_to_camera)?, lens, sphere(mesh), planes)
 }
 
-/// The lens of a look-at camera.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Lens {
-    /// Vertical field of view in degrees.
-    Perspective(f64),
-    /// View height in world units.
-    Orthographic(f64),
-}
-
-/// The given planes, else [`depth_planes`]; an orthographic camera may see behind its eye, so
-/// its fitted near plane may go there.
-pub fn fitted_planes(view: &DMat4, s: (DVec3, f64), (near, far): (Option<f64>, Option<f64>), ortho: bool) -> (f64, f64) {
-    let (n, f) = depth_planes(view, s);
-    let n = if ortho { -view.transform_point3(s.0).z - 1.01 * s.1 } else { n };
-    (near.unwrap_or(n), far.unwrap_or(f))
+/// The camera of `view` and `lens` with the given planes, else [`depth_planes`] for the sphere
+/// `s`; an orthographic camera may see behind its eye, so its fitted near plane may go there.
+pub fn fitted(view: DMat4, lens: Lens, s: (DVec3, f64), (near, far): (Option<f64>, Option<f64>)) -> Result<Camera> {
+    let (n, f) = depth_planes(&view, s);
+    let n = if lens.is_orthographic() { -view.transform_point3(s.0).z - 1.01 * s.1 } else { n };
+    Ok(Camera { view, projection: Projection::new(lens, near.unwrap_or(n), far.unwrap_or(f))? })
 }
 
 /// One entry of a camera file (module doc); unknown keys are errors.
@@ -164,22 +142,22 @@ fn entry_camera(mesh: &Mesh, e: Entry) -> Result<Camera> {
     match (e.eye, e.fx) {
         (Some(eye), None) => {
             let lens = match (e.ortho, e.fov) {
-                (Some(h), None) => Lens::Orthographic(h),
-                (None, fov) => Lens::Perspective(fov.unwrap_or(DEFAULT_FOV)),
+                (Some(h), None) => Lens::orthographic(h)?,
+                (None, fov) => Lens::perspective(fov.unwrap_or(DEFAULT_FOV))?,
                 _ => return Err(IoError::argument("camera", "give `fov` or `ortho`, not both")),
             };
             look_at(mesh, eye.into(), e.target.map(Into::into), e.up.map(Into::into), lens, planes)
         }
         (None, Some(fx)) => {
             let missing = |k: &str| IoError::argument("camera", format!("an OpenCV camera needs `{k}`"));
-            let k = [fx, e.fy.ok_or_else(|| missing("fy"))?, e.cx.ok_or_else(|| missing("cx"))?, e.cy.ok_or_else(|| missing("cy"))?];
-            let size = (e.width.ok_or_else(|| missing("width"))?, e.height.ok_or_else(|| missing("height"))?);
+            let (fy, cx, cy) = (e.fy.ok_or_else(|| missing("fy"))?, e.cx.ok_or_else(|| missing("cx"))?, e.cy.ok_or_else(|| missing("cy"))?);
+            let lens = Lens::pinhole(fx, fy, cx, cy, e.width.ok_or_else(|| missing("width"))?, e.height.ok_or_else(|| missing("height"))?)?;
             let ext = match (e.extrinsics, e.r, e.t) {
                 (Some(m), None, None) => DMat4::from_cols_array_2d(&m).transpose(),
                 (None, r, t) => rigid(r.unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]), t.unwrap_or([0.0; 3])),
                 _ => return Err(IoError::argument("camera", "give `extrinsics` or `R`/`t`, not both")),
             };
-            opencv(mesh, k, size, ext, planes)
+            opencv(mesh, lens, ext, planes)
         }
         _ => Err(IoError::argument("camera", "expected either `eye` (look-at) or `fx`, `fy`, `cx`, `cy`, `width`, `height` (OpenCV)")),
     }
@@ -230,9 +208,7 @@ mod tests {
 
     #[test]
     fn depth_planes_hold_the_sphere() {
-        let view = Camera::look_at(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO, DVec3::Y, Projection::perspective(45.0, 1.0, 2.0).unwrap())
-            .unwrap()
-            .view;
+        let view = camera::look_at_view(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO, DVec3::Y).unwrap();
         let (near, far) = depth_planes(&view, (DVec3::ZERO, 2.0));
         assert!((near - 8.0 * 0.99).abs() < 1e-12 && (far - 12.0 * 1.01).abs() < 1e-12);
         let (near, far) = depth_planes(&view, (DVec3::ZERO, 20.0));

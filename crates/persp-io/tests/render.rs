@@ -1,7 +1,7 @@
 //! Rendered pixels against an analytic ray cast (f64) of simple scenes.
 
-use persp_core::glam::DVec3;
-use persp_core::{Camera, Projection, Resolution};
+use persp_core::Resolution;
+use persp_io::glam::DVec3;
 use persp_io::shade::{AMBIENT, color::viridis};
 use persp_io::*;
 
@@ -52,6 +52,12 @@ fn plane(rendered: &Rendered, name: &str) -> Vec<f32> {
     f32s(rendered.gbuffer.iter().find(|a| a.name() == name).unwrap()).to_vec()
 }
 
+/// The sRGB encoding of linear light `x` (IEC 61966-2-1), the reference for the lit shades'
+/// output (`docs/conventions.md`, colour).
+fn srgb(x: f64) -> f64 {
+    if x <= 0.0031308 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
+}
+
 /// Pixels whose centers are well inside the square (away from its edges by `margin` in uv).
 fn inside(n: DVec3, a: f32, margin: f64) -> Vec<(usize, usize, DVec3, DVec3)> {
     let mut out = Vec::new();
@@ -76,8 +82,9 @@ fn lambert_matches_the_ray_cast() {
     let pixels = inside(n, a, 0.02);
     assert!(pixels.len() > 300);
     for (r, c, _, dir) in pixels {
-        let ndl = n.dot(-dir).abs() as f32;
-        let want = 0.8 * (AMBIENT + (1.0 - AMBIENT) * ndl);
+        // Linear-light shading of the linear diffuse 0.8, sRGB-encoded.
+        let ndl = n.dot(-dir).abs();
+        let want = srgb(0.8 * (AMBIENT as f64 + (1.0 - AMBIENT as f64) * ndl)) as f32;
         let got = &img[(r * N + c) * 3..][..3];
         assert!(got.iter().all(|g| (g - want).abs() < 1e-4), "({r}, {c}): {got:?} vs {want}");
     }
@@ -140,13 +147,15 @@ fn texture_nearest_reads_the_texel_at_the_ray_cast_uv() {
     let mut checked = 0;
     for (r, c, p, _) in inside(n, a, 0.0) {
         let (u, v) = ((p.x + 1.0) / 2.0, (p.y / (a as f64).cos() + 1.0) / 2.0);
-        let (x, y) = (u * 4.0, (1.0 - v) * 4.0);
+        // uv's origin is the texture's top-left: v = 0 (the square's bottom edge) is texel row 0.
+        let (x, y) = (u * 4.0, v * 4.0);
         if (x - x.round()).abs() < 0.01 || (y - y.round()).abs() < 0.01 {
             continue; // too close to a texel edge to call
         }
         let want = texels[y.floor() as usize * 4 + x.floor() as usize];
+        // sRGB-decoded, shaded with diffuse 1, encoded again: the texel as stored.
         let got = &img[(r * N + c) * 3..][..3];
-        assert!(got.iter().zip(want).all(|(g, w)| (g - w as f32 / 255.0).abs() < 1e-6), "({r}, {c})");
+        assert!(got.iter().zip(want).all(|(g, w)| (g - w as f32 / 255.0).abs() < 1e-5), "({r}, {c}): {got:?} vs {want:?}");
         checked += 1;
     }
     assert!(checked > 300);
@@ -224,8 +233,9 @@ fn the_wireframe_follows_the_edges_and_only_them() {
 #[test]
 fn textured_albedo_is_mip_mapped_when_minified() {
     // A 256 x 256 one-texel checker tiled 4 times over the square: about 20 texels per pixel at
-    // this size. Trilinear sampling (the default) must average it to its mean; nearest aliases
-    // to pure black and white. The reference is the texture's mean, known in closed form.
+    // this size. Trilinear sampling (the default) must average it to its mean in linear light
+    // (the texels are sRGB-decoded first), 0.5, shown sRGB-encoded; nearest aliases to pure black
+    // and white. The reference is that mean, known in closed form.
     let n = 256usize;
     let texels = (0..n * n).map(|i| if (i % n + i / n) % 2 == 0 { [255u8; 4] } else { [0, 0, 0, 255] }).collect();
     let texture = std::sync::Arc::new(Texture { width: n as u32, height: n as u32, texels });
@@ -250,8 +260,9 @@ fn textured_albedo_is_mip_mapped_when_minified() {
     };
     let trilinear = gray(Filter::Trilinear);
     assert!(trilinear.len() > 200);
-    let worst = trilinear.iter().map(|v| (v - 0.5).abs()).fold(0.0, f32::max);
-    assert!(worst < 0.05, "trilinear should average the checker to 0.5, off by {worst}");
+    let mean = srgb(0.5) as f32;
+    let worst = trilinear.iter().map(|v| (v - mean).abs()).fold(0.0, f32::max);
+    assert!(worst < 0.05, "trilinear should average the checker to srgb(0.5) = {mean}, off by {worst}");
     let nearest = gray(Filter::Nearest);
     assert!(nearest.iter().all(|&v| v == 0.0 || v == 1.0), "nearest reads single texels");
 }

@@ -2,23 +2,18 @@
 
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
-use persp_core::glam::{DMat4, DVec3};
-use persp_core::{Projection, Resolution};
+use persp_core::Resolution;
+use persp_io::camera::{self, Lens};
+use persp_io::glam::{DMat4, DVec3};
 use persp_io::views;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::convert::rows;
-use crate::errors::to_py;
+use crate::errors::{io_to_py, to_py};
 
-#[derive(Clone, Copy, Debug)]
-enum Lens {
-    Perspective { fov: f64, aspect: Option<f64> },
-    Orthographic { height: f64, aspect: Option<f64> },
-    Pinhole { fx: f64, fy: f64, cx: f64, cy: f64, width: usize, height: usize },
-}
-
-/// A camera (see `persp.Camera` in `python/persp/mesh.py` for the documentation).
+/// A camera (see `persp.Camera` in `python/persp/camera.py` for the documentation): the view and
+/// lens of `persp_io::camera`, and the depth planes, each `None` until fitted to what is drawn.
 #[pyclass(module = "persp._persp", frozen)]
 #[derive(Clone, Debug)]
 pub struct Camera {
@@ -34,22 +29,14 @@ fn mat(m: [[f64; 4]; 4]) -> DMat4 {
 }
 
 impl Camera {
-    /// The core camera, depth planes fitted to `sphere` where not given.
-    pub fn resolve(&self, sphere: (DVec3, f64)) -> PyResult<persp_core::Camera> {
-        let ortho = matches!(self.lens, Lens::Orthographic { .. });
-        let (near, far) = views::fitted_planes(&self.view, sphere, (self.near, self.far), ortho);
-        let projection = match self.lens {
-            Lens::Perspective { fov, aspect } => with_aspect(Projection::perspective(fov, near, far), aspect),
-            Lens::Orthographic { height, aspect } => with_aspect(Projection::orthographic(height, near, far), aspect),
-            Lens::Pinhole { fx, fy, cx, cy, width, height } => Projection::pinhole(fx, fy, cx, cy, width, height, near, far),
-        }
-        .map_err(to_py)?;
-        Ok(persp_core::Camera { view: self.view, projection })
+    /// The camera, depth planes fitted to `sphere` where not given.
+    pub fn resolve(&self, sphere: (DVec3, f64)) -> PyResult<camera::Camera> {
+        views::fitted(self.view, self.lens, sphere, (self.near, self.far)).map_err(io_to_py)
     }
 
     fn new(view: DMat4, lens: Lens, near: Option<f64>, far: Option<f64>) -> PyResult<Camera> {
         let cam = Camera { view, lens, near, far };
-        // Check the lens now (with stand-in planes where they are left to fit), so that a bad
+        // Check the planes now (with stand-ins where they are left to fit), so that a bad
         // argument fails where it is given.
         let probe = Camera {
             near: near.or(far.map(|f| f * 0.5)).or(Some(0.5)),
@@ -61,11 +48,17 @@ impl Camera {
     }
 }
 
-fn with_aspect(p: persp_core::Result<Projection>, aspect: Option<f64>) -> persp_core::Result<Projection> {
-    match aspect {
-        Some(a) => p?.with_aspect(a),
-        None => p,
-    }
+/// A perspective lens, or an orthographic one `ortho` high, with the aspect fixed if given.
+fn look_at_lens(fov: f64, ortho: Option<f64>, aspect: Option<f64>) -> PyResult<Lens> {
+    let lens = match ortho {
+        Some(height) => Lens::orthographic(height),
+        None => Lens::perspective(fov),
+    };
+    let lens = match aspect {
+        Some(a) => lens.and_then(|l| l.with_aspect(a)),
+        None => lens,
+    };
+    lens.map_err(io_to_py)
 }
 
 fn points_sphere(points: &[[f32; 3]]) -> (DVec3, f64) {
@@ -88,14 +81,8 @@ impl Camera {
         near: Option<f64>,
         far: Option<f64>,
     ) -> PyResult<Camera> {
-        let probe =
-            persp_core::Camera::look_at(eye.into(), target.into(), up.into(), Projection::perspective(45.0, 0.1, 1.0).map_err(to_py)?)
-                .map_err(to_py)?;
-        let lens = match ortho {
-            Some(height) => Lens::Orthographic { height, aspect },
-            None => Lens::Perspective { fov, aspect },
-        };
-        Camera::new(probe.view, lens, near, far)
+        let view = camera::look_at_view(eye.into(), target.into(), up.into()).map_err(io_to_py)?;
+        Camera::new(view, look_at_lens(fov, ortho, aspect)?, near, far)
     }
 
     #[staticmethod]
@@ -108,16 +95,9 @@ impl Camera {
         near: Option<f64>,
         far: Option<f64>,
     ) -> PyResult<Camera> {
-        let lens = match ortho {
-            Some(height) => Lens::Orthographic { height, aspect },
-            None => Lens::Perspective { fov, aspect },
-        };
         let view = mat(view);
-        // The view must be rigid: reuse the OpenCV check on its flipped form.
-        let flip = DMat4::from_diagonal(persp_core::glam::DVec4::new(1.0, -1.0, -1.0, 1.0));
-        persp_core::Camera::from_opencv(flip * view, Projection::perspective(45.0, 0.1, 1.0).map_err(to_py)?)
-            .map_err(|e| PyValueError::new_err(e.to_string().replacen("extrinsics", "view", 1)))?;
-        Camera::new(view, lens, near, far)
+        camera::check_rigid(&view, "view").map_err(io_to_py)?;
+        Camera::new(view, look_at_lens(fov, ortho, aspect)?, near, far)
     }
 
     #[staticmethod]
@@ -134,9 +114,8 @@ impl Camera {
         near: Option<f64>,
         far: Option<f64>,
     ) -> PyResult<Camera> {
-        let probe =
-            persp_core::Camera::from_opencv(mat(extrinsics), Projection::perspective(45.0, 0.1, 1.0).map_err(to_py)?).map_err(to_py)?;
-        Camera::new(probe.view, Lens::Pinhole { fx, fy, cx, cy, width, height }, near, far)
+        let view = camera::view_from_opencv(mat(extrinsics)).map_err(io_to_py)?;
+        Camera::new(view, Lens::pinhole(fx, fy, cx, cy, width, height).map_err(io_to_py)?, near, far)
     }
 
     /// The default framing of `points` (the whole set in view).
@@ -144,16 +123,9 @@ impl Camera {
     #[pyo3(signature = (points, direction, fov, ortho, aspect))]
     fn fit(points: PyReadonlyArray2<'_, f32>, direction: Option<[f64; 3]>, fov: f64, ortho: bool, aspect: f64) -> PyResult<Camera> {
         let pts: &[[f32; 3]] = rows(&points, "points")?;
-        // The lens's aspect check first: framing with a bad aspect would blame the eye it makes.
-        Projection::perspective(45.0, 0.1, 1.0).and_then(|p| p.with_aspect(aspect)).map_err(to_py)?;
-        let mesh =
-            persp_io::Mesh::new(persp_io::MeshData { positions: pts.to_vec(), ..Default::default() }).map_err(crate::errors::io_to_py)?;
-        let cam = views::framed(&mesh, direction.map(Into::into), ortho, fov, aspect).map_err(crate::errors::io_to_py)?;
-        let lens = match cam.projection {
-            Projection::Orthographic { height, aspect, .. } => Lens::Orthographic { height, aspect },
-            _ => Lens::Perspective { fov, aspect: None },
-        };
-        Camera::new(cam.view, lens, None, None)
+        let mesh = persp_io::Mesh::new(persp_io::MeshData { positions: pts.to_vec(), ..Default::default() }).map_err(io_to_py)?;
+        let cam = views::framed(&mesh, direction.map(Into::into), ortho, fov, aspect).map_err(io_to_py)?;
+        Camera::new(cam.view, cam.projection.lens(), None, None)
     }
 
     /// Clip-space positions (N, 4) of world points (N, 3); `size` = (height, width) supplies the
@@ -169,7 +141,7 @@ impl Camera {
         let pts: &[[f32; 3]] = rows(&points, "points")?;
         let res = size(height, width)?;
         let cam = self.resolve(points_sphere(pts))?;
-        let clip = cam.project(pts, res).map_err(to_py)?;
+        let clip = cam.project(pts, res).map_err(io_to_py)?;
         Ok(Array2::from_shape_vec((clip.len(), 4), clip.into_flattened())
             .map_err(|e| PyValueError::new_err(e.to_string()))?
             .into_pyarray(py))
@@ -189,7 +161,7 @@ impl Camera {
             None if self.near.is_some() && self.far.is_some() => (DVec3::ZERO, 1.0),
             None => return Err(PyValueError::new_err("near/far: not set; give them to the camera, or pass the points to fit them to")),
         };
-        let m = self.resolve(sphere)?.clip_from_world(size(height, width)?).map_err(to_py)?;
+        let m = self.resolve(sphere)?.clip_from_world(size(height, width)?).map_err(io_to_py)?;
         Ok(to_np(py, m))
     }
 

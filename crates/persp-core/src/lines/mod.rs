@@ -259,9 +259,12 @@ impl Drawn {
     }
 
     /// Appends to the data of the primitives drawn before (whose ids come first); `pos` are the
-    /// vertices `tri` refers to, appended too unless they are `prims.pos` already.
+    /// vertices `tri` refers to. When `pos` extends `prims.pos` (the same vertices and more), only
+    /// the new ones are appended and the indices kept, so the stored triangles are the indices
+    /// the caller interpolates with (`interpolate` checks that they are); else all are appended.
     fn append_to(self, prims: &mut TriangleData, pos: &[[f32; 4]]) {
-        let offset = if prims.pos.as_slice() == pos {
+        let offset = if pos.starts_with(&prims.pos) {
+            prims.pos.extend_from_slice(&pos[prims.pos.len()..]);
             0
         } else {
             let offset = prims.pos.len() as u32;

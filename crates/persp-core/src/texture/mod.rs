@@ -130,9 +130,7 @@ impl Texture {
         let alpha = channels.is_multiple_of(2); // LA and RGBA: the last channel is alpha
         let mut linear = alloc::with_capacity("image", data.len())?;
         linear.extend(data.chunks_exact(channels).flat_map(|texel| {
-            texel.iter().enumerate().map(move |(k, &v)| {
-                if alpha && k == channels - 1 { v as f32 / 255.0 } else { table[v as usize] }
-            })
+            texel.iter().enumerate().map(move |(k, &v)| if alpha && k == channels - 1 { v as f32 / 255.0 } else { table[v as usize] })
         }));
         Self::with_chain(Level { width, height, data: linear }, channels, Origin::Decoded8)
     }

@@ -3,7 +3,7 @@
 //! Every mesh primitive reachable from the default scene (else the first scene) is loaded with
 //! its node's world transform (parents' matrices composed); normals use the inverse transpose,
 //! and a mirroring transform (negative determinant) reverses the triangles, as the spec says.
-//! Indices of any component type, `TEXCOORD_0` (flipped to persp's bottom-left origin),
+//! Indices of any component type, `TEXCOORD_0` (as stored: glTF's top-left origin is persp's),
 //! `COLOR_0` (any component type, RGB or RGBA) and the base color factor and texture are read.
 //! Triangle strips and fans are converted; points and lines are skipped with a warning.
 //! The `gltf` crate validates the document, including that accessors fit their buffers.
@@ -167,7 +167,7 @@ impl Context<'_> {
         let normals = reader
             .read_normals()
             .map(|it| it.map(|n| (normal_matrix * DVec3::from(n.map(f64::from))).normalize_or_zero().as_vec3().to_array()).collect());
-        let uvs = reader.read_tex_coords(0).map(|it| it.into_f32().map(|[u, v]| [u, 1.0 - v]).collect());
+        let uvs = reader.read_tex_coords(0).map(|it| it.into_f32().collect());
         let colors = reader.read_colors(0).map(|it| it.into_rgba_f32().collect());
         let n = positions.len() as u32;
         let indices: Vec<u32> = match reader.read_indices() {

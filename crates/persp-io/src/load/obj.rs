@@ -6,10 +6,12 @@
 //! found by bisecting on prefixes (the first prefix that fails ends at the culprit), which only
 //! costs anything when the file is bad. MTL errors are located the same way in the MTL file.
 //! Texture paths (`map_Kd`) are resolved against the MTL file's folder; options before the file
-//! name (`map_Kd -s 1 1 1 wood.png`) are skipped.
+//! name (`map_Kd -s 1 1 1 wood.png`) are skipped. `vt` is flipped to persp's top-left uv origin.
 
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
+
+use persp_core::texture::flip_v;
 
 use super::builder::{Part, merge};
 use super::texture::TextureCache;
@@ -69,7 +71,12 @@ fn part(mesh: tobj::Mesh, default_material: u32) -> Part {
     Part {
         positions: triples(&mesh.positions),
         normals: some(triples(&mesh.normals)),
-        uvs: (!mesh.texcoords.is_empty()).then(|| mesh.texcoords.chunks_exact(2).map(|c| [c[0], c[1]]).collect()),
+        // OBJ's `vt` origin is the bottom-left; persp's is the top-left (`docs/conventions.md`).
+        uvs: (!mesh.texcoords.is_empty()).then(|| {
+            let mut uv: Vec<[f32; 2]> = mesh.texcoords.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
+            flip_v(&mut uv);
+            uv
+        }),
         colors: some(triples(&mesh.vertex_color)).map(|c| c.into_iter().map(|[r, g, b]| [r, g, b, 1.0]).collect()),
         triangles: mesh.indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
         material: mesh.material_id.map_or(default_material, |m| m as u32),

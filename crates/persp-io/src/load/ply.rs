@@ -6,7 +6,7 @@
 //!
 //! Read: `vertex` with `x y z` (required), `nx ny nz`, colors `red green blue [alpha]` (integer
 //! types scaled by their maximum, floats as they are), texture coordinates `u v`, `s t`,
-//! `texture_u texture_v` or `texture_s texture_t`; `face` with a `vertex_indices` (or
+//! `texture_u texture_v` or `texture_s texture_t` (v flipped to persp's top-left origin); `face` with a `vertex_indices` (or
 //! `vertex_index`) list, polygons fan-triangulated. Other elements and properties are skipped.
 
 use std::io::BufRead;
@@ -14,6 +14,8 @@ use std::path::Path;
 
 use ply_rs_bw::parser::{Parser, Reader};
 use ply_rs_bw::ply::{ElementDef, Encoding, Header, Property, PropertyAccess, PropertyType, ScalarType};
+
+use persp_core::texture::flip_v;
 
 use super::builder::fan;
 use crate::error::{IoError, Location, Result};
@@ -144,7 +146,12 @@ pub(crate) fn load(path: &Path, bytes: &[u8], _warnings: &mut Vec<String>) -> Re
             let alpha = has(COLOR + 3);
             vertices.iter().map(|v| [v[6] as f32, v[7] as f32, v[8] as f32, if alpha { v[9] as f32 } else { 1.0 }]).collect()
         }),
-        uvs: (has(10) && has(11)).then(|| vertices.iter().map(|v| [v[10] as f32, v[11] as f32]).collect()),
+        // PLY's uv origin is the bottom-left (OpenGL's, as in OBJ); persp's is the top-left.
+        uvs: (has(10) && has(11)).then(|| {
+            let mut uv: Vec<[f32; 2]> = vertices.iter().map(|v| [v[10] as f32, v[11] as f32]).collect();
+            flip_v(&mut uv);
+            uv
+        }),
         triangles,
         ..Default::default()
     };

@@ -12,6 +12,11 @@
 //! | `lambert` | albedo x (ambient + (1 - ambient) n.l), light at the camera |
 //! | `phong` | lambert + Blinn-Phong highlight (the half vector is l: light and eye coincide) |
 //!
+//! Colour: the lit modes (`albedo`, `lambert`, `phong`) compute in linear light (material
+//! colors and vertex colors are linear, as glTF defines them; textures are sRGB-decoded by
+//! [`sample`]) and give sRGB-encoded values, ready for an 8-bit image and a display; the other
+//! modes show data, not light, and give it as it is.
+//!
 //! The shading normal is the interpolated vertex normal where the mesh has normals, else the
 //! triangle's face normal. Lighting is two-sided: a normal facing away from the camera is
 //! flipped, so back faces (visible without culling) are lit like front faces.
@@ -20,9 +25,10 @@ pub mod color;
 pub mod legend;
 pub mod sample;
 
-use persp_core::Camera;
-use persp_core::glam::{DVec3, Vec3};
+use glam::{DVec3, Vec3};
+use persp_core::texture::linear_to_srgb;
 
+use crate::camera::Camera;
 use crate::error::{IoError, Result};
 use crate::mesh::Mesh;
 
@@ -149,8 +155,8 @@ fn point(v: &[f32], p: usize) -> DVec3 {
     DVec3::new(v[3 * p] as f64, v[3 * p + 1] as f64, v[3 * p + 2] as f64)
 }
 
-/// The RGBA image (alpha 1 where covered, 0 elsewhere) for one of the color modes; depth goes
-/// through [`depth_image`].
+/// The RGBA image (alpha 1 where covered, 0 elsewhere) for one of the color modes, the lit ones
+/// sRGB-encoded (module doc); depth goes through [`depth_image`].
 pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade) -> Vec<f32> {
     let rotation = camera.view;
     let (eye, fwd) = (camera.eye(), camera.forward());
@@ -173,8 +179,8 @@ pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade) -> Vec<f32
             Shade::Albedo | Shade::Lambert | Shade::Phong | Shade::Depth => {
                 let a = albedo(s, mesh, p, t as usize);
                 let a = Vec3::new(a[0], a[1], a[2]);
-                if shade == Shade::Albedo {
-                    a.to_array()
+                let linear = if shade == Shade::Albedo {
+                    a
                 } else {
                     let pos = point(s.position, p);
                     let l = if camera.is_orthographic() { -fwd } else { (eye - pos).normalize_or_zero() }.as_vec3();
@@ -184,8 +190,9 @@ pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade) -> Vec<f32
                     if shade == Shade::Phong {
                         c += Vec3::splat(SPECULAR * ndl.powi(SHININESS));
                     }
-                    c.min(Vec3::ONE).to_array()
-                }
+                    c
+                };
+                linear.to_array().map(linear_to_srgb)
             }
         };
         // Weights may stray a few 1e-4 outside 0..1 at edges (coverage uses snapped vertices,

@@ -1,6 +1,11 @@
 //! Cameras: world space to the OpenGL clip space the pipeline takes (`docs/conventions.md`).
 //!
-//! A [`Camera`] is a rigid **view** (world to camera) and a [`Projection`] (camera to clip).
+//! The one camera model of persp (the core takes clip space and keeps no camera, as nvdiffrast
+//! and PyTorch3D keep cameras out of the rasterizer): a [`Camera`] is a rigid **view** (world to
+//! camera) and a [`Projection`], which is a [`Lens`] (the shape of the view volume) and its
+//! depth planes. The CLI, camera files ([`views`](crate::views)) and the Python `Camera` all
+//! build these; Python leaves the planes to be fitted by keeping the lens and the optional planes.
+//!
 //! The camera frame is OpenGL's: x right, y up, looking down **-z**. Clip space is OpenGL's:
 //! visible where `-w <= x, y, z <= w`, `z/w = -1` at the near plane and `+1` at the far plane.
 //!
@@ -18,107 +23,175 @@
 //! | `z`  | `(f + n) / (f - n) Z - 2 f n / (f - n)` |
 //! | `w`  | `Z` |
 //!
-//! [`Camera::from_opencv`] stores the view as `diag(1, -1, -1, 1) * [R | t]` (OpenCV frame to
+//! [`view_from_opencv`] stores the view as `diag(1, -1, -1, 1) * [R | t]` (OpenCV frame to
 //! OpenGL frame) and the projection above rewritten for the OpenGL frame. A point the intrinsics
 //! put at `(u, v)` is then inside pixel `(round(v), round(u))` (tested to 1e-4 pixel).
 
 use glam::dcamera::rh::{proj::opengl, view::look_at_mat4};
-use glam::{DMat4, DVec3, DVec4};
+use glam::{DMat3, DMat4, DVec3, DVec4};
+use persp_core::{Error, Resolution};
 
-use crate::error::{Error, Result};
-use crate::input::Resolution;
+use crate::error::{IoError, Result};
 
-/// Camera to clip space.
+/// The shape of the view volume, without its depth planes.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Projection {
+pub enum Lens {
     /// `gluPerspective`: vertical field of view in degrees, `aspect = width / height` (`None`:
     /// the rendered image's).
-    Perspective { fov_y_deg: f64, aspect: Option<f64>, near: f64, far: f64 },
+    Perspective { fov_y_deg: f64, aspect: Option<f64> },
     /// Parallel projection of a view `height` world units tall, centered on the view axis.
-    Orthographic { height: f64, aspect: Option<f64>, near: f64, far: f64 },
+    Orthographic { height: f64, aspect: Option<f64> },
     /// OpenCV intrinsics in pixels for an image of `width x height` (module doc).
-    Pinhole { fx: f64, fy: f64, cx: f64, cy: f64, width: usize, height: usize, near: f64, far: f64 },
+    Pinhole { fx: f64, fy: f64, cx: f64, cy: f64, width: usize, height: usize },
 }
 
-impl Projection {
-    /// A perspective projection; the aspect is taken from the image unless set with
-    /// [`Projection::with_aspect`].
+impl Lens {
+    /// A perspective lens; the aspect is taken from the image unless set with [`Lens::with_aspect`].
     ///
     /// ```
-    /// use persp_core::camera::Projection;
-    /// assert!(Projection::perspective(45.0, 0.1, 100.0).is_ok());
-    /// assert!(Projection::perspective(45.0, 1.0, 0.5).unwrap_err().to_string().contains("near"));
+    /// use persp_io::camera::Lens;
+    /// assert!(Lens::perspective(45.0).is_ok());
+    /// assert!(Lens::perspective(180.0).unwrap_err().to_string().starts_with("fov: "));
     /// ```
-    pub fn perspective(fov_y_deg: f64, near: f64, far: f64) -> Result<Self> {
+    pub fn perspective(fov_y_deg: f64) -> Result<Lens> {
         if !(fov_y_deg > 0.0 && fov_y_deg < 180.0) {
-            return Err(Error::argument(
+            return Err(IoError::argument(
                 "fov",
                 format!("expected a vertical field of view strictly between 0 and 180 degrees, got {fov_y_deg}"),
             ));
         }
-        check_depth_range(near, far, true)?;
-        Ok(Projection::Perspective { fov_y_deg, aspect: None, near, far })
+        Ok(Lens::Perspective { fov_y_deg, aspect: None })
     }
 
     /// A parallel projection `height` world units tall.
-    pub fn orthographic(height: f64, near: f64, far: f64) -> Result<Self> {
+    pub fn orthographic(height: f64) -> Result<Lens> {
         if !(height > 0.0 && height.is_finite()) {
-            return Err(Error::argument("height", format!("expected a positive view height, got {height}")));
+            return Err(IoError::argument("height", format!("expected a positive view height, got {height}")));
         }
-        check_depth_range(near, far, false)?;
-        Ok(Projection::Orthographic { height, aspect: None, near, far })
+        Ok(Lens::Orthographic { height, aspect: None })
     }
 
     /// OpenCV pinhole intrinsics (see the module doc for the conversion).
-    pub fn pinhole(fx: f64, fy: f64, cx: f64, cy: f64, width: usize, height: usize, near: f64, far: f64) -> Result<Self> {
+    pub fn pinhole(fx: f64, fy: f64, cx: f64, cy: f64, width: usize, height: usize) -> Result<Lens> {
         for (arg, v) in [("fx", fx), ("fy", fy)] {
             if !(v > 0.0 && v.is_finite()) {
-                return Err(Error::argument(arg, format!("expected a positive focal length in pixels, got {v}")));
+                return Err(IoError::argument(arg, format!("expected a positive focal length in pixels, got {v}")));
             }
         }
         for (arg, v) in [("cx", cx), ("cy", cy)] {
             if !v.is_finite() {
-                return Err(Error::argument(arg, format!("expected a finite principal point, got {v}")));
+                return Err(IoError::argument(arg, format!("expected a finite principal point, got {v}")));
             }
         }
         Resolution::new(height as i64, width as i64)?;
-        check_depth_range(near, far, true)?;
-        Ok(Projection::Pinhole { fx, fy, cx, cy, width, height, near, far })
+        Ok(Lens::Pinhole { fx, fy, cx, cy, width, height })
     }
 
     /// Fixes the aspect ratio (`width / height`) instead of taking the image's. No effect on
-    /// pinhole projections, whose image size is part of the intrinsics.
-    pub fn with_aspect(self, aspect: f64) -> Result<Self> {
+    /// pinhole lenses, whose image size is part of the intrinsics.
+    pub fn with_aspect(self, aspect: f64) -> Result<Lens> {
         if !(aspect > 0.0 && aspect.is_finite()) {
-            return Err(Error::argument("aspect", format!("expected a positive width / height ratio, got {aspect}")));
+            return Err(IoError::argument("aspect", format!("expected a positive width / height ratio, got {aspect}")));
         }
         Ok(match self {
-            Projection::Perspective { fov_y_deg, near, far, .. } => Projection::Perspective { fov_y_deg, aspect: Some(aspect), near, far },
-            Projection::Orthographic { height, near, far, .. } => Projection::Orthographic { height, aspect: Some(aspect), near, far },
+            Lens::Perspective { fov_y_deg, .. } => Lens::Perspective { fov_y_deg, aspect: Some(aspect) },
+            Lens::Orthographic { height, .. } => Lens::Orthographic { height, aspect: Some(aspect) },
             pinhole => pinhole,
         })
     }
 
-    /// The camera-to-clip matrix; `image` supplies the aspect when the projection has none and
-    /// must match a pinhole projection's size.
+    pub fn is_orthographic(&self) -> bool {
+        matches!(self, Lens::Orthographic { .. })
+    }
+
+    /// The vertical field of view in radians, for framing (`None` for orthographic).
+    fn fov_y(&self) -> Option<f64> {
+        match *self {
+            Lens::Perspective { fov_y_deg, .. } => Some(fov_y_deg.to_radians()),
+            Lens::Pinhole { fy, height, .. } => Some(2.0 * (0.5 * height as f64 / fy).atan()),
+            Lens::Orthographic { .. } => None,
+        }
+    }
+}
+
+/// Camera to clip space: a lens and its depth planes.
+///
+/// # Guarantees
+/// `near < far`, both finite, and `near > 0` unless the lens is orthographic (which may see
+/// behind its eye).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Projection {
+    lens: Lens,
+    near: f64,
+    far: f64,
+}
+
+impl Projection {
+    /// `lens` with depth planes at `near` and `far` (along the view axis).
+    pub fn new(lens: Lens, near: f64, far: f64) -> Result<Projection> {
+        let perspective = !lens.is_orthographic();
+        if !(near.is_finite() && far.is_finite() && near < far && (!perspective || near > 0.0)) {
+            let need = if perspective { "0 < near < far" } else { "near < far" };
+            return Err(IoError::argument("near", format!("expected {need}, got near = {near}, far = {far}")));
+        }
+        Ok(Projection { lens, near, far })
+    }
+
+    /// A perspective projection ([`Lens::perspective`]).
+    ///
+    /// ```
+    /// use persp_io::camera::Projection;
+    /// assert!(Projection::perspective(45.0, 0.1, 100.0).is_ok());
+    /// assert!(Projection::perspective(45.0, 1.0, 0.5).unwrap_err().to_string().contains("near"));
+    /// ```
+    pub fn perspective(fov_y_deg: f64, near: f64, far: f64) -> Result<Projection> {
+        Projection::new(Lens::perspective(fov_y_deg)?, near, far)
+    }
+
+    /// A parallel projection ([`Lens::orthographic`]).
+    pub fn orthographic(height: f64, near: f64, far: f64) -> Result<Projection> {
+        Projection::new(Lens::orthographic(height)?, near, far)
+    }
+
+    /// OpenCV pinhole intrinsics ([`Lens::pinhole`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn pinhole(fx: f64, fy: f64, cx: f64, cy: f64, width: usize, height: usize, near: f64, far: f64) -> Result<Projection> {
+        Projection::new(Lens::pinhole(fx, fy, cx, cy, width, height)?, near, far)
+    }
+
+    /// The same planes, the aspect fixed ([`Lens::with_aspect`]).
+    pub fn with_aspect(self, aspect: f64) -> Result<Projection> {
+        Ok(Projection { lens: self.lens.with_aspect(aspect)?, ..self })
+    }
+
+    pub fn lens(&self) -> Lens {
+        self.lens
+    }
+
+    /// The depth planes `(near, far)`.
+    pub fn planes(&self) -> (f64, f64) {
+        (self.near, self.far)
+    }
+
+    /// The camera-to-clip matrix; `image` supplies the aspect when the lens has none and must
+    /// match a pinhole lens's size.
     pub fn matrix(&self, image: Option<Resolution>) -> Result<DMat4> {
         let aspect = |a: Option<f64>| -> Result<f64> {
             a.or(image.map(|r| r.width() as f64 / r.height() as f64))
-                .ok_or_else(|| Error::argument("aspect", "the camera has no aspect ratio: give one, or the image size"))
+                .ok_or_else(|| IoError::argument("aspect", "the camera has no aspect ratio: give one, or the image size"))
         };
-        Ok(match *self {
-            Projection::Perspective { fov_y_deg, aspect: a, near, far } => {
-                opengl::perspective(fov_y_deg.to_radians(), aspect(a)?, near, far)
-            }
-            Projection::Orthographic { height, aspect: a, near, far } => {
+        let (near, far) = (self.near, self.far);
+        Ok(match self.lens {
+            Lens::Perspective { fov_y_deg, aspect: a } => opengl::perspective(fov_y_deg.to_radians(), aspect(a)?, near, far),
+            Lens::Orthographic { height, aspect: a } => {
                 let (hh, hw) = (0.5 * height, 0.5 * height * aspect(a)?);
                 opengl::orthographic(-hw, hw, -hh, hh, near, far)
             }
-            Projection::Pinhole { fx, fy, cx, cy, width, height, near, far } => {
+            Lens::Pinhole { fx, fy, cx, cy, width, height } => {
                 if let Some(r) = image
                     && (r.width(), r.height()) != (width, height)
                 {
-                    return Err(Error::argument(
+                    return Err(IoError::argument(
                         "size",
                         format!("the intrinsics are for {width} x {height} pixels, but the image is {} x {}", r.width(), r.height()),
                     ));
@@ -136,22 +209,43 @@ impl Projection {
             }
         })
     }
-
-    /// The vertical field of view in radians, for framing (`None` for orthographic).
-    fn fov_y(&self) -> Option<f64> {
-        match *self {
-            Projection::Perspective { fov_y_deg, .. } => Some(fov_y_deg.to_radians()),
-            Projection::Pinhole { fy, height, .. } => Some(2.0 * (0.5 * height as f64 / fy).atan()),
-            Projection::Orthographic { .. } => None,
-        }
-    }
 }
 
-fn check_depth_range(near: f64, far: f64, perspective: bool) -> Result<()> {
-    let ok = near.is_finite() && far.is_finite() && near < far && (!perspective || near > 0.0);
-    if !ok {
-        let need = if perspective { "0 < near < far" } else { "near < far" };
-        return Err(Error::argument("near", format!("expected {need}, got near = {near}, far = {far}")));
+/// The view of a camera at `eye` looking at `target`, with `up` pointing up in the image.
+pub fn look_at_view(eye: DVec3, target: DVec3, up: DVec3) -> Result<DMat4> {
+    for (arg, v) in [("eye", eye), ("target", target), ("up", up)] {
+        if !v.is_finite() {
+            return Err(IoError::argument(arg, format!("expected a finite 3-vector, got {v}")));
+        }
+    }
+    let dir = target - eye;
+    if dir.length() == 0.0 {
+        return Err(IoError::argument("target", "the target is at the eye: no view direction"));
+    }
+    if dir.normalize().cross(up.normalize_or_zero()).length() < 1e-9 {
+        return Err(IoError::argument("up", format!("up {up} is parallel to the view direction {dir} (or zero)")));
+    }
+    Ok(look_at_mat4(eye, target, up))
+}
+
+/// The view (OpenGL frame) of an OpenCV camera whose `world_to_camera` (`[R | t]`) maps world
+/// points into OpenCV's frame (x right, y down, looking down +z): `diag(1, -1, -1, 1) [R | t]`.
+pub fn view_from_opencv(world_to_camera: DMat4) -> Result<DMat4> {
+    check_rigid(&world_to_camera, "extrinsics")?;
+    Ok(DMat4::from_diagonal(DVec4::new(1.0, -1.0, -1.0, 1.0)) * world_to_camera)
+}
+
+/// Checks that a world-to-camera matrix (argument `arg`) is a rotation and a translation
+/// (bottom row `0 0 0 1`, orthonormal rotation with determinant +1, to 1e-6), since the shading
+/// and framing take its inverse to be rigid.
+pub fn check_rigid(m: &DMat4, arg: &'static str) -> Result<()> {
+    let r = DMat3::from_mat4(*m);
+    let err = (r.transpose() * r - DMat3::IDENTITY).to_cols_array().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if !m.is_finite() || m.row(3) != DVec4::W || err > 1e-6 || r.determinant() < 0.0 {
+        return Err(IoError::argument(
+            arg,
+            format!("expected a rigid world-to-camera transform [R | t] (R orthonormal, det +1, last row 0 0 0 1), got {m}"),
+        ));
     }
     Ok(())
 }
@@ -165,11 +259,11 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// A camera at `eye` looking at `target`, with `up` pointing up in the image.
+    /// A camera at `eye` looking at `target` ([`look_at_view`]).
     ///
     /// ```
-    /// use persp_core::camera::{Camera, Projection};
-    /// use glam::DVec3;
+    /// use persp_io::camera::{Camera, Projection};
+    /// use persp_io::glam::DVec3;
     /// let cam = Camera::look_at(DVec3::new(0.0, 0.0, 5.0), DVec3::ZERO, DVec3::Y,
     ///                           Projection::perspective(60.0, 0.1, 100.0).unwrap()).unwrap();
     /// assert!(cam.clip_from_world(None).is_err()); // no aspect yet: give one or the image size
@@ -179,27 +273,14 @@ impl Camera {
     /// assert!((p[3] - 5.0).abs() < 1e-6); // w is the distance along the view axis
     /// ```
     pub fn look_at(eye: DVec3, target: DVec3, up: DVec3, projection: Projection) -> Result<Camera> {
-        for (arg, v) in [("eye", eye), ("target", target), ("up", up)] {
-            if !v.is_finite() {
-                return Err(Error::argument(arg, format!("expected a finite 3-vector, got {v}")));
-            }
-        }
-        let dir = target - eye;
-        if dir.length() == 0.0 {
-            return Err(Error::argument("target", "the target is at the eye: no view direction"));
-        }
-        if dir.normalize().cross(up.normalize_or_zero()).length() < 1e-9 {
-            return Err(Error::argument("up", format!("up {up} is parallel to the view direction {dir} (or zero)")));
-        }
-        Ok(Camera { view: look_at_mat4(eye, target, up), projection })
+        Ok(Camera { view: look_at_view(eye, target, up)?, projection })
     }
 
-    /// An OpenCV camera: `world_to_camera` maps world points into OpenCV's camera frame
-    /// (`[R | t]`, x right, y down, looking down +z). See the module doc.
+    /// An OpenCV camera ([`view_from_opencv`]).
     ///
     /// ```
-    /// use persp_core::camera::{Camera, Projection};
-    /// use glam::DMat4;
+    /// use persp_io::camera::{Camera, Projection};
+    /// use persp_io::glam::DMat4;
     /// let k = Projection::pinhole(100.0, 100.0, 31.5, 23.5, 64, 48, 0.1, 10.0).unwrap();
     /// let cam = Camera::from_opencv(DMat4::IDENTITY, k).unwrap();
     /// // (0.1, 0.2, 2) lands at u = 100 * 0.05 + 31.5 = 36.5, v = 100 * 0.1 + 23.5 = 33.5
@@ -209,45 +290,37 @@ impl Camera {
     /// assert!(((1.0 - y) * 24.0 - 0.5 - 33.5).abs() < 1e-4);
     /// ```
     pub fn from_opencv(world_to_camera: DMat4, projection: Projection) -> Result<Camera> {
-        check_rigid(&world_to_camera)?;
-        let flip = DMat4::from_diagonal(DVec4::new(1.0, -1.0, -1.0, 1.0));
-        Ok(Camera { view: flip * world_to_camera, projection })
+        Ok(Camera { view: view_from_opencv(world_to_camera)?, projection })
     }
 
     /// A camera looking at a sphere from `direction` (pointing from the center toward the eye),
-    /// far enough that the whole sphere is in view for an image of `aspect`; near and far hug the
-    /// sphere. An orthographic projection keeps its depth range re-centered on the sphere and
-    /// gets the view height that fits it.
-    pub fn fit_sphere(center: DVec3, radius: f64, direction: DVec3, up: DVec3, projection: Projection, aspect: f64) -> Result<Camera> {
+    /// far enough that the whole sphere is in view for an image of `aspect`, with depth planes
+    /// hugging the sphere. An orthographic lens gets the view height that fits the sphere.
+    pub fn fit_sphere(center: DVec3, radius: f64, direction: DVec3, up: DVec3, lens: Lens, aspect: f64) -> Result<Camera> {
         let radius = if radius > 0.0 && radius.is_finite() { radius } else { 1.0 };
+        if !(aspect > 0.0 && aspect.is_finite()) {
+            return Err(IoError::argument("aspect", format!("expected a positive width / height ratio, got {aspect}")));
+        }
         let dir = direction.normalize_or_zero();
         if dir == DVec3::ZERO {
-            return Err(Error::argument("direction", "expected a non-zero view direction"));
+            return Err(IoError::argument("direction", "expected a non-zero view direction"));
         }
-        let (distance, projection) = match projection.fov_y() {
+        let (distance, projection) = match lens.fov_y() {
             Some(fov_y) => {
                 let fov_x = 2.0 * ((0.5 * fov_y).tan() * aspect).atan();
                 let distance = radius / (0.5 * fov_y.min(fov_x)).sin();
                 let (near, far) = ((distance - radius) * 0.99, (distance + radius) * 1.01);
-                let near = near.max(distance * 1e-3);
-                let projection = match projection {
-                    Projection::Perspective { fov_y_deg, aspect, .. } => Projection::Perspective { fov_y_deg, aspect, near, far },
-                    Projection::Pinhole { fx, fy, cx, cy, width, height, .. } => {
-                        Projection::Pinhole { fx, fy, cx, cy, width, height, near, far }
-                    }
-                    ortho => ortho,
-                };
-                (distance, projection)
+                (distance, Projection::new(lens, near.max(distance * 1e-3), far)?)
             }
             None => {
                 let height = 2.0 * radius * (1.0f64).max(1.0 / aspect) * 1.02;
                 let distance = 2.0 * radius;
-                let (near, far) = (distance - 1.01 * radius, distance + 1.01 * radius);
-                let aspect = match projection {
-                    Projection::Orthographic { aspect, .. } => aspect,
+                let aspect = match lens {
+                    Lens::Orthographic { aspect, .. } => aspect,
                     _ => None,
                 };
-                (distance, Projection::Orthographic { height, aspect, near, far })
+                let lens = Lens::Orthographic { height, aspect };
+                (distance, Projection::new(lens, distance - 1.01 * radius, distance + 1.01 * radius)?)
             }
         };
         let up = if dir.cross(up.normalize_or_zero()).length() < 1e-6 { dir.any_orthonormal_vector() } else { up };
@@ -263,7 +336,7 @@ impl Camera {
     pub fn project(&self, points: &[[f32; 3]], image: Option<Resolution>) -> Result<Vec<[f32; 4]>> {
         let m = self.clip_from_world(image)?;
         if let Some(index) = points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
-            return Err(Error::NonFinite { arg: "points", what: "point", index, value: format!("{:?}", points[index]) });
+            return Err(Error::NonFinite { arg: "points", what: "point", index, value: format!("{:?}", points[index]) }.into());
         }
         Ok(points.iter().map(|p| (m * DVec4::new(p[0] as f64, p[1] as f64, p[2] as f64, 1.0)).as_vec4().to_array()).collect())
     }
@@ -279,29 +352,14 @@ impl Camera {
     }
 
     pub fn is_orthographic(&self) -> bool {
-        matches!(self.projection, Projection::Orthographic { .. })
+        self.projection.lens.is_orthographic()
     }
-}
-
-/// Checks that a world-to-camera matrix is a rotation and a translation (bottom row
-/// `0 0 0 1`, orthonormal rotation with determinant +1, to 1e-6).
-fn check_rigid(m: &DMat4) -> Result<()> {
-    let row3 = m.row(3);
-    let r = glam::DMat3::from_mat4(*m);
-    let err = (r.transpose() * r - glam::DMat3::IDENTITY).to_cols_array().iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    if !m.is_finite() || row3 != DVec4::W || err > 1e-6 || r.determinant() < 0.0 {
-        return Err(Error::argument(
-            "extrinsics",
-            format!("expected a rigid world-to-camera transform [R | t] (R orthonormal, det +1, last row 0 0 0 1), got {m}"),
-        ));
-    }
-    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{ClipMesh, RasterOptions, rasterize};
+    use persp_core::{ClipMesh, RasterOptions, rasterize};
 
     fn ndc(m: &DMat4, p: DVec3) -> DVec3 {
         let c = *m * p.extend(1.0);
@@ -411,9 +469,7 @@ mod tests {
     #[test]
     fn fit_sphere_keeps_the_sphere_in_view() {
         let center = DVec3::new(1.0, -2.0, 3.0);
-        for (aspect, proj) in
-            [(2.0, Projection::perspective(40.0, 1.0, 2.0).unwrap()), (0.5, Projection::orthographic(1.0, 0.0, 1.0).unwrap())]
-        {
+        for (aspect, proj) in [(2.0, Lens::perspective(40.0).unwrap()), (0.5, Lens::orthographic(1.0).unwrap())] {
             let cam = Camera::fit_sphere(center, 0.5, DVec3::new(0.3, 0.5, 1.0), DVec3::Y, proj, aspect).unwrap();
             let m = cam.projection.with_aspect(aspect).unwrap().matrix(None).unwrap() * cam.view;
             let mut edge = 0.0f64;

@@ -21,9 +21,11 @@ fi
 # (its build hook runs `maturin` from PATH, hence the venv first on it).
 export PATH="$PWD/.venv/bin:$PATH"
 .venv/bin/python -m pip install --quiet --no-build-isolation ".${extras}"
-# With --test: the aarch64 standard library, for scripts/test.sh's check that the core compiles
+# With --test: rustfmt and clippy (scripts/test.sh checks the formatting and the lints), and the
+# aarch64 standard library, for scripts/test.sh's check that the core compiles
 # there (skipped, with a note, where rustup or its download server is not reachable).
 if [ -n "$extras" ] && command -v rustup >/dev/null; then
+  rustup component add rustfmt clippy
   rustup target list --installed | grep -qx aarch64-unknown-linux-gnu ||
     rustup target add aarch64-unknown-linux-gnu ||
     echo "setup: could not install the aarch64-unknown-linux-gnu target; scripts/test.sh skips its check" >&2

@@ -2,13 +2,16 @@
 # Builds and installs persp with its test dependencies, then runs every test: the Rust
 # workspace's (unit, integration, doc) and the Python package's (pytest, which also runs the
 # docstring and README examples: tests/test_docs.py), and checks the native module's type stubs
-# (python/persp/_persp.pyi) against the built module.
+# (python/persp/_persp.pyi) against the built module. First, the formatting (rustfmt.toml) and
+# the lints (clippy, every warning an error), which fail fastest.
 # The same then runs in the portable build (the `simd` features off: no x86 intrinsics compiled,
 # the code every other architecture runs); and, where the aarch64 standard library is installed
 # (scripts/setup.sh adds it when rustup can), a check that the core compiles for aarch64.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh --test
+cargo fmt --all --check
+cargo clippy --workspace --all-targets --locked -- -D warnings
 cargo test --workspace --locked
 .venv/bin/python -m pytest -q tests
 .venv/bin/python -m mypy.stubtest persp._persp

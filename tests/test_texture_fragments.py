@@ -121,3 +121,22 @@ def test_bad_inputs_raise_clear_errors():
     with pytest.raises(IndexError, match=r"frags.tri_id: pixel 157 refers to triangle 9"):
         persp.texture_fragments(tex, uv, bad, tri)
 
+
+
+@pytest.mark.parametrize("filter", ["bilinear", "trilinear", "anisotropic"])
+def test_simd_and_portable_kernels_give_identical_bytes(filter):
+    """The AVX2 kernels (streamed interpolation, eight-sample texturing of four-channel
+    power-of-two repeat textures) against the portable code they twin."""
+    rng = np.random.default_rng(9)
+    frags, tri, uv = ground_plane((120, 200))
+    tex = persp.Texture(rng.integers(0, 256, (64, 32, 4), dtype=np.uint8))
+    for simd in (True, False):
+        values, dx, dy = persp.interpolate(uv, frags, tri, derivatives=True, simd=simd)
+        plain = persp.interpolate(uv, frags, tri, simd=simd)
+        sampled = persp.texture(tex, values, dx, dy, filter, simd=simd)
+        fused = persp.texture_fragments(tex, uv, frags, tri, filter, simd=simd)
+        if simd:
+            fast = (values, dx, dy, plain, sampled, fused)
+    for a, b in zip(fast, (values, dx, dy, plain, sampled, fused)):
+        assert a.tobytes() == b.tobytes()
+    assert (fused > 0).any()

@@ -86,6 +86,7 @@ def interpolate(
     tri: npt.NDArray[np.integer[Any]],
     mode: str,
     threads: Optional[int],
+    simd: bool,
     out: Optional[npt.NDArray[np.float32]],
     derivatives: bool,
 ) -> Any: ...
@@ -178,6 +179,7 @@ def texture(
     border: Tuple[float, float, float, float],
     max_anisotropy: int,
     threads: Optional[int],
+    simd: bool,
 ) -> npt.NDArray[np.float32]: ...
 def texture_fragments(
     tex: Texture,
@@ -190,6 +192,7 @@ def texture_fragments(
     border: Tuple[float, float, float, float],
     max_anisotropy: int,
     threads: Optional[int],
+    simd: bool,
     out: Optional[npt.NDArray[np.float32]],
 ) -> npt.NDArray[np.float32]: ...
 

@@ -35,6 +35,7 @@ def interpolate(
     mode: str = "perspective",
     *,
     threads: Optional[int] = None,
+    simd: bool = True,
     out: Optional[np.ndarray] = None,
     derivatives: bool = False,
 ) -> Union[np.ndarray, Interpolated]:
@@ -48,6 +49,7 @@ def interpolate(
             ``noperspective``; on near-clipped triangles linear over each clipped piece, as
             OpenGL does) or "flat" (the value at each triangle's first vertex).
         threads: as in ``rasterize``.
+        simd: use the AVX2 build of the hot loops where the CPU has it (identical bytes).
         out: a float32 C-contiguous array of the result's shape to write into (every value is
             written), so that repeated frames reuse memory; it is returned (as ``values`` with
             ``derivatives``).
@@ -85,14 +87,14 @@ def interpolate(
             raise ValueError(f"out: expected an (H, W, C) array, got shape {out.shape}")
     threads = _convert.threads(threads)
     if derivatives:
-        values, d_dx, d_dy = _interpolate(attr, frags, tri, mode, threads, None, True)
+        values, d_dx, d_dy = _interpolate(attr, frags, tri, mode, threads, bool(simd), None, True)
         if target is not None:
             if target.shape != values.shape:
                 raise ValueError(f"out: expected a float32 array of shape {values.shape}, got {out.shape}")
             target[...] = values
         squeeze = (lambda v: v[..., 0]) if one_channel else (lambda v: v)
         return Interpolated(squeeze(values) if out is None else out, squeeze(d_dx), squeeze(d_dy))
-    values = _interpolate(attr, frags, tri, mode, threads, target, False)
+    values = _interpolate(attr, frags, tri, mode, threads, bool(simd), target, False)
     if out is not None:
         return out
     return values[..., 0] if one_channel else values

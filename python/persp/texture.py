@@ -192,6 +192,7 @@ def texture(
     border: Any = 0.0,
     max_anisotropy: int = 16,
     threads: Optional[int] = None,
+    simd: bool = True,
 ) -> np.ndarray:
     """Sample a texture at texture coordinates, with mip mapping from analytic derivatives.
 
@@ -210,6 +211,7 @@ def texture(
         border: the border color (linear; a number or up to 4 components, RGBA).
         max_anisotropy: the most probes per sample for "anisotropic", 1 to 16.
         threads: worker threads (default: PERSP_NUM_THREADS, else all cores).
+        simd: use the AVX2 build of the hot loops where the CPU has it (identical bytes).
 
     Returns:
         ``uv.shape[:-1] + (C,)`` float32 linear values (C: the texture's channels).
@@ -243,6 +245,7 @@ def texture(
         flat[1],
         *_sampler(filter, wrap, border, max_anisotropy),
         _convert.threads(threads),
+        bool(simd),
     )
     return out.reshape(shape + (tex.channels,))
 
@@ -265,6 +268,7 @@ def texture_fragments(
     border: Any = 0.0,
     max_anisotropy: int = 16,
     threads: Optional[int] = None,
+    simd: bool = True,
     out: Optional[np.ndarray] = None,
 ) -> np.ndarray:
     """Texture a G-buffer in one pass: per covered pixel, interpolate the per-vertex ``uv``
@@ -282,6 +286,7 @@ def texture_fragments(
         tri: the (M, 3) triangles given to ``rasterize``.
         filter, wrap, border, max_anisotropy: as in :func:`texture`.
         threads: worker threads (default: PERSP_NUM_THREADS, else all cores).
+        simd: use the AVX2 build of the hot loops where the CPU has it (identical bytes).
         out: a float32 C-contiguous (H, W, C) array to write into (every value is written), so
             that repeated frames reuse memory; it is returned.
 
@@ -322,7 +327,7 @@ def texture_fragments(
         got = f"dtype {out.dtype}" if isinstance(out, np.ndarray) else type(out).__name__
         raise TypeError(f"out: expected a float32 numpy array, got {got}")
     return _texture_fragments(
-        tex._native, uv, frags, tri, *_sampler(filter, wrap, border, max_anisotropy), _convert.threads(threads), out
+        tex._native, uv, frags, tri, *_sampler(filter, wrap, border, max_anisotropy), _convert.threads(threads), bool(simd), out
     )
 
 

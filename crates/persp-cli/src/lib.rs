@@ -19,6 +19,8 @@ struct Cli {
     command: Command,
 }
 
+// The command is parsed once per run, so the size of its largest variant costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
     Demo(demo::Args),

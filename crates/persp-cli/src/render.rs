@@ -231,6 +231,16 @@ fn numbered(path: &Path, i: usize, n: usize) -> PathBuf {
     path.with_file_name(format!("{stem}_{i:0digits$}{ext}"))
 }
 
+/// Parses `r,g,b` with components in 0..1.
+fn parse_rgb(s: &str) -> Result<[f32; 3], String> {
+    let parts: Vec<f32> =
+        s.split(',').map(|p| p.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| format!("expected r,g,b, got {s:?}"))?;
+    match parts[..] {
+        [r, g, b] if [r, g, b].iter().all(|c| (0.0..=1.0).contains(c)) => Ok([r, g, b]),
+        _ => Err(format!("expected three components in 0..1 as r,g,b, got {s:?}")),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -248,15 +258,5 @@ mod tests {
         assert_eq!(m.transform_point3(DVec3::ZERO), DVec3::new(4.0, 5.0, 6.0));
         assert_eq!(m.transform_vector3(DVec3::Y), DVec3::NEG_Y);
         assert!(parse_extrinsics("1,2,3").unwrap_err().contains("got 3"));
-    }
-}
-
-/// Parses `r,g,b` with components in 0..1.
-fn parse_rgb(s: &str) -> Result<[f32; 3], String> {
-    let parts: Vec<f32> =
-        s.split(',').map(|p| p.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| format!("expected r,g,b, got {s:?}"))?;
-    match parts[..] {
-        [r, g, b] if [r, g, b].iter().all(|c| (0.0..=1.0).contains(c)) => Ok([r, g, b]),
-        _ => Err(format!("expected three components in 0..1 as r,g,b, got {s:?}")),
     }
 }

@@ -37,7 +37,7 @@ use crate::fragments::{FragmentsRef, TriangleData};
 use crate::input::{VertexIndex, validate_indices};
 use crate::interpolate::{Attributes, InterpMode, interpolate};
 use crate::setup::{ClippedPiece, WeightPlanes};
-use crate::threads;
+use crate::threads::{self, Execution};
 
 /// The derivatives of one pixel's three interpolation weights (see the module doc for signs).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -170,15 +170,16 @@ pub fn interpolate_with_derivatives<I: VertexIndex>(
     tri: &[[I; 3]],
     attr: Attributes,
     mode: InterpMode,
-    threads: Option<usize>,
+    exec: impl Into<Execution>,
 ) -> Result<Interpolated> {
+    let exec = exec.into();
     // `interpolate` checks every argument; after it, `tri` and `tri_id` are known valid.
-    let values = interpolate(frags, tri, attr, mode, threads)?;
+    let values = interpolate(frags, tri, attr, mode, exec)?;
     let tri = validate_indices("tri", "triangle", tri, attr.vertices())?;
     let (width, c) = (frags.res.width(), attr.channels);
     let mut d_dx = vec![0.0f32; values.len()];
     let mut d_dy = vec![0.0f32; values.len()];
-    let pool = threads::pool(threads::thread_count(threads)?)?;
+    let pool = threads::pool(threads::thread_count(exec.threads)?)?;
     pool.install(|| {
         d_dx.par_chunks_mut(width * c).zip(d_dy.par_chunks_mut(width * c)).enumerate().for_each(|(row, (dx_row, dy_row))| {
             // Runs of pixels share a triangle: its planes are computed once per run.

@@ -39,10 +39,13 @@ pub fn thread_count(explicit: Option<usize>) -> Result<usize> {
 /// threads stay alive between calls.
 pub const POOL_CACHE: usize = 4;
 
+/// The kept pools with their thread counts, most recently used first.
+type PoolCache = Mutex<VecDeque<(usize, Arc<rayon::ThreadPool>)>>;
+
 /// A shared pool of exactly `n` threads.
 pub fn pool(n: usize) -> Result<Arc<rayon::ThreadPool>> {
-    // Most recently used first; a short list, so a linear search is the cheapest lookup.
-    static POOLS: OnceLock<Mutex<VecDeque<(usize, Arc<rayon::ThreadPool>)>>> = OnceLock::new();
+    // A short list, so a linear search is the cheapest lookup.
+    static POOLS: OnceLock<PoolCache> = OnceLock::new();
     let mut pools = POOLS.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
     if let Some(entry) = pools.iter().position(|(count, _)| *count == n).and_then(|i| pools.remove(i)) {
         let pool = entry.1.clone();

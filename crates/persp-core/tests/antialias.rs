@@ -56,7 +56,7 @@ fn a_straight_edge_blends_to_the_exact_coverage_of_each_pixel() {
 
 /// Two overlapping triangles, one behind the other, over a background, in pixel-index units.
 fn overlapping(res: Resolution) -> (Vec<[f64; 4]>, Vec<[u32; 3]>) {
-    let mut pos = vec![
+    let mut pos = [
         clip_of(res, 6.3, 7.1),
         clip_of(res, 40.2, 11.7),
         clip_of(res, 17.6, 38.4),

@@ -89,7 +89,7 @@ fn binary_ply(big_endian: bool, faces: u32, claimed_vertices: u64) -> Vec<u8> {
         p.iter().for_each(|&c| out.extend(f(c)));
     }
     for _ in 0..faces {
-        out.push(3);
+        out.extend([3u8]);
         [0, 1, 2].iter().for_each(|&v| out.extend(i(v)));
     }
     out

@@ -237,7 +237,7 @@ fn textured_albedo_is_mip_mapped_when_minified() {
     // (the texels are sRGB-decoded first), 0.5, shown sRGB-encoded; nearest aliases to pure black
     // and white. The reference is that mean, known in closed form.
     let n = 256usize;
-    let texels = (0..n * n).map(|i| if (i % n + i / n) % 2 == 0 { [255u8; 4] } else { [0, 0, 0, 255] }).collect();
+    let texels = (0..n * n).map(|i| if (i % n + i / n).is_multiple_of(2) { [255u8; 4] } else { [0, 0, 0, 255] }).collect();
     let texture = std::sync::Arc::new(Texture { width: n as u32, height: n as u32, texels });
     let (square, _) = tilted_square(1.0, 0.0);
     let data = MeshData {

@@ -2,6 +2,7 @@
 //! `persp_core::interpolate` and `persp_core::derivatives`.
 
 use numpy::{PyArray3, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use persp_core::threads::Execution;
 use persp_core::{Attributes, FragmentsRef, InterpMode};
 use pyo3::prelude::*;
 
@@ -13,7 +14,7 @@ use crate::pool::{self, lend};
 /// `(H, W, C)` values, into `out` when given; with `derivatives`, the tuple
 /// `(values, d_dx, d_dy)` (never into `out`: `python/persp/interpolation.py` copies).
 #[pyfunction]
-#[pyo3(signature = (attr, frags, tri, mode, threads, out, derivatives))]
+#[pyo3(signature = (attr, frags, tri, mode, threads, simd, out, derivatives))]
 #[allow(clippy::too_many_arguments)]
 pub fn interpolate<'py>(
     py: Python<'py>,
@@ -22,20 +23,22 @@ pub fn interpolate<'py>(
     tri: Indices<'py>,
     mode: &str,
     threads: Option<usize>,
+    simd: bool,
     out: Option<Bound<'py, PyArray3<f32>>>,
     derivatives: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let exec = Execution { threads, simd };
     let mode = mode.parse::<InterpMode>().map_err(to_py)?;
     let channels = attr.shape()[1];
     let values = attr.as_slice().map_err(|_| errors::not_contiguous("attr"))?;
     let attr = Attributes::new(values, channels).map_err(to_py)?;
     Fragments::with_view(&frags, "frags", |view| {
         if derivatives {
-            return with_derivatives(py, view, &tri, attr, mode, threads);
+            return with_derivatives(py, view, &tri, attr, mode, exec);
         }
         match out {
-            None => fresh(py, view, &tri, attr, mode, threads),
-            Some(out) => into(py, view, &tri, attr, mode, threads, out),
+            None => fresh(py, view, &tri, attr, mode, exec),
+            Some(out) => into(py, view, &tri, attr, mode, exec, out),
         }
     })
 }
@@ -49,15 +52,15 @@ fn fresh<'py>(
     tri: &Indices<'py>,
     attr: Attributes,
     mode: InterpMode,
-    threads: Option<usize>,
+    exec: Execution,
 ) -> PyResult<Bound<'py, PyAny>> {
     let values = match pool::take::<f32>(view.res.pixels() * attr.channels) {
         Some(mut values) => {
-            with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_into(view, t, attr, mode, threads, &mut values)))
+            with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_into(view, t, attr, mode, exec, &mut values)))
                 .map_err(to_py)?;
             values
         }
-        None => with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate(view, t, attr, mode, threads))).map_err(to_py)?,
+        None => with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate(view, t, attr, mode, exec))).map_err(to_py)?,
     };
     Ok(lend(py, (view.res.height(), view.res.width(), attr.channels), values)?.into_any())
 }
@@ -69,7 +72,7 @@ fn into<'py>(
     tri: &Indices<'py>,
     attr: Attributes,
     mode: InterpMode,
-    threads: Option<usize>,
+    exec: Execution,
     out: Bound<'py, PyArray3<f32>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let (h, w) = (view.res.height(), view.res.width());
@@ -82,7 +85,7 @@ fn into<'py>(
     {
         let mut target = out.try_readwrite().map_err(|e| errors::array_borrow("out", "must be a writable array", e))?;
         let target = target.as_slice_mut().map_err(|_| errors::not_contiguous("out"))?;
-        with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_into(view, t, attr, mode, threads, target)))
+        with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_into(view, t, attr, mode, exec, target)))
             .map_err(to_py)?;
     }
     Ok(out.into_any())
@@ -96,9 +99,9 @@ fn with_derivatives<'py>(
     tri: &Indices<'py>,
     attr: Attributes,
     mode: InterpMode,
-    threads: Option<usize>,
+    exec: Execution,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let out = with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_with_derivatives(view, t, attr, mode, threads)))
+    let out = with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_with_derivatives(view, t, attr, mode, exec)))
         .map_err(to_py)?;
     let shape = (view.res.height(), view.res.width(), attr.channels);
     let array = |v: Vec<f32>| to_numpy(py, shape, v);

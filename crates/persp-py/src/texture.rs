@@ -3,6 +3,7 @@
 
 use numpy::{PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
 use persp_core::texture::{ColorSpace, Filter, Level, Sampler, Wrap, sample, texture_fragments as fused, texture_fragments_into};
+use persp_core::threads::Execution;
 use pyo3::prelude::*;
 
 use crate::convert::{Indices, rows, to_numpy, with_index_rows};
@@ -103,7 +104,7 @@ pub(crate) fn sampler(filter: &str, wrap_u: &str, wrap_v: &str, border: [f32; 4]
 }
 
 #[pyfunction]
-#[pyo3(signature = (tex, uv, uv_dx, uv_dy, filter, wrap_u, wrap_v, border, max_anisotropy, threads))]
+#[pyo3(signature = (tex, uv, uv_dx, uv_dy, filter, wrap_u, wrap_v, border, max_anisotropy, threads, simd))]
 #[allow(clippy::too_many_arguments)]
 fn texture<'py>(
     py: Python<'py>,
@@ -117,7 +118,9 @@ fn texture<'py>(
     border: [f32; 4],
     max_anisotropy: u32,
     threads: Option<usize>,
+    simd: bool,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let exec = Execution { threads, simd };
     let sampler = sampler(filter, wrap_u, wrap_v, border, max_anisotropy)?;
     let coords = rows::<f32, 2>(&uv, "uv")?;
     let derivatives = match (&uv_dx, &uv_dy) {
@@ -126,13 +129,13 @@ fn texture<'py>(
         _ => return Err(errors::value("uv_dx, uv_dy", "give both derivatives or neither")),
     };
     let tex = &tex.get().inner;
-    let values = py.detach(|| sample(tex, coords, derivatives, &sampler, threads)).map_err(to_py)?;
+    let values = py.detach(|| sample(tex, coords, derivatives, &sampler, exec)).map_err(to_py)?;
     to_numpy(py, (coords.len(), tex.channels()), values)
 }
 
 /// `persp_core::texture::texture_fragments`: `(H, W, C)`, fresh or into `out`.
 #[pyfunction]
-#[pyo3(signature = (tex, uv, frags, tri, filter, wrap_u, wrap_v, border, max_anisotropy, threads, out))]
+#[pyo3(signature = (tex, uv, frags, tri, filter, wrap_u, wrap_v, border, max_anisotropy, threads, simd, out))]
 #[allow(clippy::too_many_arguments)]
 fn texture_fragments<'py>(
     py: Python<'py>,
@@ -146,8 +149,10 @@ fn texture_fragments<'py>(
     border: [f32; 4],
     max_anisotropy: u32,
     threads: Option<usize>,
+    simd: bool,
     out: Option<Bound<'py, PyArray3<f32>>>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let exec = Execution { threads, simd };
     let sampler = sampler(filter, wrap_u, wrap_v, border, max_anisotropy)?;
     let uv = rows::<f32, 2>(&uv, "uv")?;
     let tex = &tex.get().inner;
@@ -155,7 +160,7 @@ fn texture_fragments<'py>(
         let shape = (view.res.height(), view.res.width(), tex.channels());
         let Some(out) = out else {
             // A fresh output, calloc'd by the core and moved into numpy without a copy.
-            let values = with_index_rows!(&tri, "tri", 3, |t| py.detach(|| fused(tex, view, t, uv, &sampler, threads))).map_err(to_py)?;
+            let values = with_index_rows!(&tri, "tri", 3, |t| py.detach(|| fused(tex, view, t, uv, &sampler, exec))).map_err(to_py)?;
             return to_numpy(py, shape, values);
         };
         if out.shape() != [shape.0, shape.1, shape.2] {
@@ -164,7 +169,7 @@ fn texture_fragments<'py>(
         {
             let mut target = out.try_readwrite().map_err(|e| errors::array_borrow("out", "must be a writable array", e))?;
             let target = target.as_slice_mut().map_err(|_| errors::not_contiguous("out"))?;
-            with_index_rows!(&tri, "tri", 3, |t| py.detach(|| texture_fragments_into(tex, view, t, uv, &sampler, threads, target)))
+            with_index_rows!(&tri, "tri", 3, |t| py.detach(|| texture_fragments_into(tex, view, t, uv, &sampler, exec, target)))
                 .map_err(to_py)?;
         }
         Ok(out)

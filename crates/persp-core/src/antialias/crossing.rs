@@ -87,10 +87,10 @@ impl Scene<'_> {
         let frame = self.frame(a, axis, a_first);
         let mut best: Option<(f64, u8)> = None;
         for k in 0..3 {
-            if let Some(t) = self.crossing(&frame, t_a, k) {
-                if best.is_none_or(|(b, _)| t > b) {
-                    best = Some((t, k as u8));
-                }
+            if let Some(t) = self.crossing(&frame, t_a, k)
+                && best.is_none_or(|(b, _)| t > b)
+            {
+                best = Some((t, k as u8));
             }
         }
         let (t, corner) = best?;

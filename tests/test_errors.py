@@ -62,7 +62,7 @@ CASES = [
          (r"triangle 0\b", r"1e\+?30|out of range|too large")),
     # --- shapes: which argument, what was expected ---
     Case("pos-N3", "persp.rasterize(pos[:, :3], tri, (8, 8))", ValueError, (r"\bpos\b", r"\(N, 4\)", r"\(4, 3\)")),
-    Case("pos-3d", "persp.rasterize(pos[None], tri, (8, 8))", ValueError, (r"\bpos\b", r"\(1, 4, 4\)")),
+    Case("pos-4d", "persp.rasterize(pos[None, None], tri, (8, 8))", ValueError, (r"\bpos\b", r"\(1, 1, 4, 4\)")),
     Case("pos-1d", "persp.rasterize(pos[0], tri, (8, 8))", ValueError, (r"\bpos\b",)),
     Case("pos-ragged", "persp.rasterize([[1, 2, 3, 4], [1, 2]], tri, (8, 8))", ValueError, (r"\bpos\b",)),
     Case("tri-M2", "persp.rasterize(pos, tri[:, :2], (8, 8))", ValueError, (r"\btri\b", r"\(M, 3\)", r"\(2, 2\)")),

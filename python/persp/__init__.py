@@ -16,6 +16,7 @@ True
 The package, by topic (each module's doc has the details):
 
 - ``raster``: ``rasterize`` and its ``Fragments``; ``interpolation``: ``interpolate``;
+- ``batch``: ``FragmentsBatch``, B images in one call (instanced or ranges), taken by every op;
 - ``texture``: ``Texture``, ``texture``, ``texture_fragments``, ``flip_v``; ``texture_grad``:
   ``texture_backward`` (its gradients);
 - ``memory``: the recycled memory of the arrays plain calls return;
@@ -41,6 +42,7 @@ from .lines import draw_wireframe, mesh_edges, rasterize_lines, rasterize_points
 from .memory import release_buffers, set_buffer_pool_limit
 from .mesh import Material, Mesh
 from .raster import Fragments, rasterize
+from .batch import FragmentsBatch
 from .rendering import SHADES, render
 from .texture import Texture, flip_v, texture, texture_fragments
 from .texture_grad import TextureGradients, texture_backward
@@ -48,7 +50,7 @@ from .antialias import Topology, antialias, antialias_backward
 
 __all__ = [
     "__version__",
-    "Fragments", "rasterize", "interpolate", "Interpolated",
+    "Fragments", "FragmentsBatch", "rasterize", "interpolate", "Interpolated",
     "Camera", "Material", "Mesh", "PerspWarning", "SHADES", "load_mesh", "render", "save",
     "rasterize_lines", "rasterize_points", "draw_wireframe", "mesh_edges",
     "Texture", "texture", "texture_fragments", "flip_v",

@@ -29,7 +29,8 @@ from typing import Any, Optional, Tuple
 
 import numpy as np
 
-from . import _convert
+from . import _convert, batch
+from .batch import FragmentsBatch
 from ._persp import Fragments as _Fragments
 from ._persp import Topology as _NativeTopology
 from ._persp import antialias as _antialias
@@ -104,6 +105,18 @@ def _common(frags: Any, topology: Any) -> Any:
     return topology._native
 
 
+def _batch_topology(frags: FragmentsBatch, tri: Any, topology: Optional[Topology]) -> Tuple[np.ndarray, list]:
+    """The checked ``tri`` and each image's topology: an instanced batch shares one (built once
+    if None); with ranges, each range has its own (built per image; a given one is refused)."""
+    tri = _convert.index_rows(tri, "tri", 3)
+    if frags.ranges is None:
+        shared = Topology(tri) if topology is None else topology
+        return tri, [shared] * len(frags)
+    if topology is not None:
+        raise ValueError("topology: a batch with ranges builds each range's own; pass None")
+    return tri, [None] * len(frags)
+
+
 def antialias(
     color: Any,
     frags: _Fragments,
@@ -132,6 +145,14 @@ def antialias(
         ValueError: a shape that does not fit ``frags``; ``pos``, ``tri`` or ``topology`` that are
             not the ones ``frags`` was rasterized from.
     """
+    if isinstance(frags, FragmentsBatch):
+        tri, topologies = _batch_topology(frags, tri, topology)
+        colors = batch.per_image(color, frags, "color")
+        return batch.stack([
+            antialias(colors[b], frags[b], batch.image_arg(pos, b, frags, "pos", 3), frags.triangles(tri, b), topologies[b],
+                      threads=threads)
+            for b in range(len(frags))
+        ])
     native_topology = _common(frags, topology)
     color, flat = _color(color, "color")
     out = _antialias(color, frags, _pos(pos), _convert.index_rows(tri, "tri", 3), native_topology, _convert.threads(threads))
@@ -162,6 +183,16 @@ def antialias_backward(
     Both are the same bytes for every thread count and every run (no atomics: each pixel gathers
     its neighbours' terms in a fixed order, and the position terms are summed in image order).
     """
+    if isinstance(frags, FragmentsBatch):
+        tri, topologies = _batch_topology(frags, tri, topology)
+        grads, colors = batch.per_image(grad_out, frags, "grad_out"), batch.per_image(color, frags, "color")
+        parts = [
+            antialias_backward(grads[b], colors[b], frags[b], batch.image_arg(pos, b, frags, "pos", 3), frags.triangles(tri, b),
+                               topologies[b], threads=threads)
+            for b in range(len(frags))
+        ]
+        grad_color, grad_pos = zip(*parts)
+        return batch.stack(grad_color), batch.combine(grad_pos, batch.is_shared(pos, 3))
     native_topology = _common(frags, topology)
     grad_arr, flat_g = _color(grad_out, "grad_out")
     color_arr, flat_c = _color(color, "color")

@@ -32,8 +32,9 @@ from typing import Any, NamedTuple, Optional
 
 import numpy as np
 
-from . import _convert
+from . import _convert, batch
 from ._persp import Fragments
+from .batch import FragmentsBatch
 from ._persp import interpolate_backward as _interpolate_backward
 from ._persp import rasterize_backward as _rasterize_backward
 
@@ -121,6 +122,17 @@ def rasterize_backward(
         ValueError: an upstream gradient of the wrong shape, ``pos``/``tri`` that are not the ones
             ``frags`` was made from, a segment or point buffer.
     """
+    if isinstance(frags, FragmentsBatch):
+        tri = _convert.index_rows(tri, "tri", 3)
+        upstream = [batch.per_image(g, frags, name) for g, name in (
+            (grad_bary, "grad_bary"), (grad_depth, "grad_depth"), (grad_w, "grad_w"),
+            (grad_dbary_dx, "grad_dbary_dx"), (grad_dbary_dy, "grad_dbary_dy"))]
+        parts = [
+            rasterize_backward(frags[b], batch.image_arg(pos, b, frags, "pos", 3), frags.triangles(tri, b),
+                               *(g[b] for g in upstream), threads=threads)
+            for b in range(len(frags))
+        ]
+        return batch.combine(parts, batch.is_shared(pos, 3))
     frags = _frags(frags)
     height, width = frags.resolution
     pos_in = _convert._asarray(pos, "pos")
@@ -173,6 +185,18 @@ def interpolate_backward(
         InterpolateGrads(grad_attr, grad_bary, grad_dbary_dx, grad_dbary_dy): float64 if
         ``attr`` or an upstream gradient is float64, else float32.
     """
+    if isinstance(frags, FragmentsBatch):
+        tri = _convert.index_rows(tri, "tri", 3)
+        upstream = [batch.per_image(g, frags, name) for g, name in (
+            (grad_out, "grad_out"), (grad_d_dx, "grad_d_dx"), (grad_d_dy, "grad_d_dy"))]
+        parts = [
+            interpolate_backward(upstream[0][b], frags[b], batch.image_arg(attr, b, frags, "attr", 3), frags.triangles(tri, b),
+                                 mode, upstream[1][b], upstream[2][b], threads=threads)
+            for b in range(len(frags))
+        ]
+        g_attr, g_bary, g_dbdx, g_dbdy = zip(*parts)
+        return InterpolateGrads(batch.combine(g_attr, batch.is_shared(attr, 3)), batch.stack(g_bary),
+                                batch.stack(g_dbdx), batch.stack(g_dbdy))
     frags = _frags(frags)
     height, width = frags.resolution
     attr_in = _convert._asarray(attr, "attr")

@@ -7,8 +7,9 @@ from typing import Any, NamedTuple, Optional, Union
 
 import numpy as np
 
-from . import _convert
+from . import _convert, batch
 from ._persp import Fragments
+from .batch import FragmentsBatch
 from ._persp import interpolate as _interpolate
 
 __all__ = ["Interpolated", "interpolate"]
@@ -43,7 +44,9 @@ def interpolate(
 
     Args:
         attr: (N, C) per-vertex attributes (or (N,) for one channel).
-        frags: the result of ``rasterize``.
+        frags: the result of ``rasterize``: a ``Fragments``, or a ``FragmentsBatch`` (then
+            ``attr`` is shared, or (B, N, C) per image, and every output has a leading B;
+            ``persp.batch``).
         tri: the (M, 3) triangles given to ``rasterize``.
         mode: "perspective" (default, correct in 3D), "affine" (linear in screen space, OpenGL
             ``noperspective``; on near-clipped triangles linear over each clipped piece, as
@@ -72,6 +75,18 @@ def interpolate(
     >>> float(dx[0, 0]), float(dy[0, 0])  # 2 / width per column, nothing per row
     (0.5, 0.0)
     """
+    if isinstance(frags, FragmentsBatch):
+        if out is not None:
+            raise TypeError("out: a batch is interpolated into new arrays; out= takes one image's")
+        tri = _convert.index_rows(tri, "tri", 3)
+        parts = [
+            interpolate(batch.image_arg(attr, b, frags, "attr", 3), frags[b], frags.triangles(tri, b), mode,
+                        threads=threads, simd=simd, derivatives=derivatives)
+            for b in range(len(frags))
+        ]
+        if derivatives:
+            return Interpolated(*(batch.stack(field) for field in zip(*parts)))
+        return batch.stack(parts)
     if not isinstance(frags, Fragments):
         raise TypeError(f"frags: expected a persp.Fragments, got {type(frags).__name__}")
     one_channel = np.ndim(attr) == 1

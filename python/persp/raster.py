@@ -7,10 +7,11 @@ front faces counter-clockwise in NDC, the top-left fill rule, depth ties to the 
 
 from __future__ import annotations
 
-from typing import Any, Optional, Tuple
+from typing import Any, Optional, Tuple, Union
 
-from . import _convert
+from . import _convert, batch
 from ._persp import Fragments
+from .batch import FragmentsBatch
 from ._persp import rasterize as _rasterize
 
 __all__ = ["Fragments", "rasterize"]
@@ -27,11 +28,13 @@ def rasterize(
     threads: Optional[int] = None,
     out: Optional[Fragments] = None,
     simd: bool = True,
-) -> Fragments:
+    ranges: Any = None,
+) -> Union[Fragments, FragmentsBatch]:
     """Rasterize clip-space triangles into a G-buffer.
 
     Args:
-        pos: (N, 4) clip-space vertex positions (x, y, z, w), anything convertible to float32.
+        pos: (N, 4) clip-space vertex positions (x, y, z, w), anything convertible to float32;
+            (B, N, 4) for a batch of B images of the same triangles (``persp.batch``).
         tri: (M, 3) vertex indices, int32 or int64 (integral floats are accepted too).
         resolution: (height, width) in pixels, each 1..16384, at most 2**26 pixels in all.
         cull: "none", "back" or "front"; front faces are counter-clockwise in NDC.
@@ -39,6 +42,8 @@ def rasterize(
             cores. The output is the same bytes for every count.
         out: a Fragments of the same resolution to render into (reuses its memory).
         simd: use the AVX2 build of the hot loops where the CPU has it (identical bytes).
+        ranges: (B, 2) rows of (first triangle, count): a batch of B images, image b drawing
+            ``tri[first:first + count]`` with the shared (N, 4) ``pos`` (``persp.batch``).
 
     Returns:
         Fragments with ``tri_id`` (H, W) int32 (-1 where empty), ``bary`` (H, W, 3) float32
@@ -69,9 +74,16 @@ def rasterize(
     [0.318, 0.114, 0.568]
     """
     height, width = _convert.resolution(resolution)
-    pos = _convert.float_rows(pos, "pos", 4)
-    tri = _convert.index_rows(tri, "tri", 3)
     cull = _convert.choice(cull, "cull", _CULL)
     if out is not None and not isinstance(out, Fragments):
         raise TypeError(f"out: expected a persp.Fragments, got {type(out).__name__}")
-    return _rasterize(pos, tri, height, width, cull, _convert.threads(threads), bool(simd), out)
+    threads = _convert.threads(threads)
+    pos = _convert._asarray(pos, "pos")
+    if ranges is not None or pos.ndim == 3:
+        if out is not None:
+            raise TypeError("out: a batch is rasterized into new arrays; out= takes one image's Fragments")
+        tri = _convert.index_rows(tri, "tri", 3)
+        return batch.rasterize(pos, tri, ranges, lambda p, t: _rasterize(p, t, height, width, cull, threads, bool(simd), None))
+    pos = _convert.float_rows(pos, "pos", 4)
+    tri = _convert.index_rows(tri, "tri", 3)
+    return _rasterize(pos, tri, height, width, cull, threads, bool(simd), out)

@@ -38,7 +38,8 @@ from typing import Any, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from . import _convert
+from . import _convert, batch
+from .batch import FragmentsBatch
 from ._persp import Texture as _NativeTexture
 from ._persp import Fragments as _Fragments
 from ._persp import texture as _texture
@@ -319,6 +320,15 @@ def texture_fragments(
     """
     if not isinstance(tex, Texture):
         tex = Texture(tex)
+    if isinstance(frags, FragmentsBatch):
+        if out is not None:
+            raise TypeError("out: a batch is textured into new arrays; out= takes one image's")
+        tri = _convert.index_rows(tri, "tri", 3)
+        return batch.stack([
+            texture_fragments(tex, batch.image_arg(uv, b, frags, "uv", 3), frags[b], frags.triangles(tri, b), filter, wrap,
+                              border=border, max_anisotropy=max_anisotropy, threads=threads, simd=simd)
+            for b in range(len(frags))
+        ])
     if not isinstance(frags, _Fragments):
         raise TypeError(f"frags: expected a persp.Fragments, got {type(frags).__name__}")
     uv = _convert.float_rows(uv, "uv", 2)

@@ -23,7 +23,7 @@ The package, by topic (each module's doc has the details):
 - ``gradients``: ``rasterize_backward``, ``interpolate_backward`` (docs/gradients.md);
 - ``antialias``: ``Topology``, ``antialias``, ``antialias_backward``;
 - ``lines``: ``rasterize_lines``, ``rasterize_points``, ``draw_wireframe``, ``mesh_edges``;
-- ``mesh``: ``Mesh``, ``Material``; ``camera``: ``Camera``; ``rendering``: ``render``;
+- ``mesh``: ``Mesh``, ``Material``; ``camera``: ``Camera``; ``rendering``: ``render``, ``render_views``;
   ``files``: ``load_mesh``, ``save``.
 
 Conventions (docs/conventions.md): OpenGL clip space (visible where -w <= x, y, z <= w), pixel
@@ -43,7 +43,7 @@ from .memory import release_buffers, set_buffer_pool_limit
 from .mesh import Material, Mesh
 from .raster import Fragments, rasterize
 from .batch import FragmentsBatch
-from .rendering import SHADES, render
+from .rendering import SHADES, render, render_views
 from .texture import Texture, flip_v, texture, texture_fragments
 from .texture_grad import TextureGradients, texture_backward
 from .antialias import Topology, antialias, antialias_backward
@@ -51,7 +51,7 @@ from .antialias import Topology, antialias, antialias_backward
 __all__ = [
     "__version__",
     "Fragments", "FragmentsBatch", "rasterize", "interpolate", "Interpolated",
-    "Camera", "Material", "Mesh", "PerspWarning", "SHADES", "load_mesh", "render", "save",
+    "Camera", "Material", "Mesh", "PerspWarning", "SHADES", "load_mesh", "render", "render_views", "save",
     "rasterize_lines", "rasterize_points", "draw_wireframe", "mesh_edges",
     "Texture", "texture", "texture_fragments", "flip_v",
     "TextureGradients", "texture_backward",

@@ -35,6 +35,7 @@ __all__ = [
     "RenderOptions",
     "load_mesh",
     "render",
+    "render_views",
     "save",
     "cli_main",
     "stream_fill",
@@ -233,6 +234,12 @@ class Camera:
     def fit(
         points: npt.NDArray[np.float32], direction: Optional[Tuple[float, float, float]], fov: float, ortho: bool, aspect: float
     ) -> "Camera": ...
+    @staticmethod
+    def orbit(
+        points: npt.NDArray[np.float32], n: int, direction: Optional[Tuple[float, float, float]], fov: float, ortho: bool, aspect: float
+    ) -> List["Camera"]: ...
+    @staticmethod
+    def sphere(points: npt.NDArray[np.float32], n: int, seed: int, fov: float, ortho: bool, aspect: float) -> List["Camera"]: ...
     def project(self, points: npt.NDArray[np.float32], height: Optional[int], width: Optional[int]) -> npt.NDArray[np.float32]: ...
     def clip_from_world(
         self, height: Optional[int], width: Optional[int], points: Optional[npt.NDArray[np.float32]]
@@ -289,6 +296,9 @@ class RenderOptions:
     ) -> "RenderOptions": ...
 
 def render(mesh: Mesh, camera: Camera, options: RenderOptions) -> Tuple[Dict[str, npt.NDArray[Any]], Optional[Tuple[float, float]]]: ...
+def render_views(
+    mesh: Mesh, cameras: List[Camera], options: RenderOptions, keep: Optional[List[str]]
+) -> Tuple[Dict[str, npt.NDArray[Any]], List[Optional[Tuple[float, float]]]]: ...
 def load_mesh(path: str) -> Dict[str, Any]: ...
 def save(path: str, arrays: Dict[str, npt.NDArray[Any]], several: bool) -> None: ...
 

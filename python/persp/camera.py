@@ -50,12 +50,20 @@ def _mat4(m: Any, name: str) -> List[List[float]]:
     return arr.tolist()
 
 
+def _count(n: Any) -> int:
+    count = _convert.unsigned(n, "n")
+    if count == 0:
+        raise ValueError("n: expected at least one camera")
+    return count
+
+
 class Camera:
     """A view (world to camera) and a lens. Depth planes left as None are fitted to whatever is
     rendered or projected, so that depth precision is spent where the geometry is.
 
     Build one with ``Camera.look_at``, ``Camera.perspective``, ``Camera.orthographic``,
-    ``Camera.from_intrinsics`` or ``Camera.fit``.
+    ``Camera.from_intrinsics`` or ``Camera.fit``, and sets of them with ``Camera.orbit`` and
+    ``Camera.sphere``.
     """
 
     def __init__(self, native: "_persp.Camera"):
@@ -112,6 +120,40 @@ class Camera:
         (pointing from the center toward the eye; default front, a little right and above)."""
         d = None if direction is None else _vec3(direction, "direction")
         return cls(_persp.Camera.fit(_points(mesh), d, float(fov), bool(ortho), float(aspect)))
+
+    @classmethod
+    def orbit(cls, n: int, mesh: Any, *, direction: Optional[Sequence[float]] = None, fov: float = 45.0,
+              ortho: bool = False, aspect: float = 1.0) -> List["Camera"]:
+        """``n`` cameras evenly spaced around the vertical (+y) axis through the center of the
+        mesh's (or point set's) bounding sphere, each framing it as ``Camera.fit`` does; the first
+        looks from ``direction`` (default as ``fit``'s).
+
+        >>> import numpy as np, persp
+        >>> cams = persp.Camera.orbit(4, np.array([[-1, -1, -1], [1, 1, 1]], np.float32), direction=(0, 0, 1))
+        >>> [np.round(c.eye, 6).tolist() for c in cams[:2]]  # a quarter turn about +y
+        [[0.0, 0.0, 4.797631], [4.797631, 0.0, 0.0]]
+        """
+        d = None if direction is None else _vec3(direction, "direction")
+        count = _count(n)
+        return [cls(c) for c in _persp.Camera.orbit(_points(mesh), count, d, float(fov), bool(ortho), float(aspect))]
+
+    @classmethod
+    def sphere(cls, n: int, mesh: Any, *, seed: int = 0, fov: float = 45.0, ortho: bool = False,
+               aspect: float = 1.0) -> List["Camera"]:
+        """``n`` cameras framing the mesh (or point set) from directions drawn independently and
+        uniformly over the sphere around its bounding sphere's center: uniform by area
+        (``y = 1 - 2u``, azimuth ``2 pi v`` with ``u``, ``v`` uniform in [0, 1) from a
+        SplitMix64 stream seeded with ``seed``), so a seed gives the same cameras on every
+        machine and version. Image up is +y (+z for a direction within 1e-6 of vertical).
+
+        >>> import numpy as np, persp
+        >>> pts = np.array([[-1, -1, -1], [1, 1, 1]], np.float32)
+        >>> a, b = persp.Camera.sphere(3, pts, seed=1), persp.Camera.sphere(3, pts, seed=1)
+        >>> all(np.array_equal(x.eye, y.eye) for x, y in zip(a, b))
+        True
+        """
+        count = _count(n)
+        return [cls(c) for c in _persp.Camera.sphere(_points(mesh), count, _convert.unsigned(seed, "seed"), float(fov), bool(ortho), float(aspect))]
 
     def project(self, mesh_or_points: Any, size: Optional[Tuple[int, int]] = None) -> np.ndarray:
         """Clip-space positions (N, 4) float32 of a mesh's vertices or of (N, 3) points.

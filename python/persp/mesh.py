@@ -15,7 +15,7 @@ uint8, sRGB-encoded RGB with linear alpha, row 0 on top.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -57,10 +57,18 @@ class Mesh:
     colors: Optional[np.ndarray] = None
     material_ids: Optional[np.ndarray] = None
     materials: List[Material] = field(default_factory=list)
+    # The prepared native mesh and the objects it was built from (``native``).
+    _prepared: Optional[Tuple[Tuple[Any, ...], "_persp.Mesh"]] = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def bounds(self) -> Tuple[np.ndarray, np.ndarray]:
         return self.positions.min(0), self.positions.max(0)
+
+    def __getstate__(self) -> Dict[str, Any]:
+        """The arrays without the prepared native mesh (which does not pickle; it is rebuilt)."""
+        state = dict(self.__dict__)
+        state["_prepared"] = None
+        return state
 
 
 def _optional_rows(value: Any, name: str, columns: int) -> Optional[np.ndarray]:
@@ -105,8 +113,42 @@ def _colors(value: Any) -> Optional[np.ndarray]:
     return _convert.native(arr)
 
 
+def _sources(m: Mesh) -> Tuple[Any, ...]:
+    """Every object the native mesh of ``m`` is made from, material fields included."""
+    parts: List[Any] = [m.positions, m.triangles, m.normals, m.uvs, m.colors, m.material_ids, m.materials]
+    for mt in m.materials:
+        parts += [mt, mt.diffuse, mt.texture, mt.name]
+    return tuple(parts)
+
+
 def native(m: Mesh) -> "_persp.Mesh":
-    """The checked native mesh of ``m`` (its arrays converted as ``render`` documents them)."""
+    """The checked, prepared native mesh of ``m`` (its arrays converted as ``render`` documents
+    them). It is built on first use and kept while ``m``'s arrays, material list and material
+    fields are the same objects, so many renders share one conversion and one mip chain per
+    texture; assigning any of them a new object rebuilds it (an array changed in place is not
+    seen: assign a copy).
+
+    >>> import numpy as np, persp
+    >>> from persp.mesh import native
+    >>> mesh = persp.Mesh(np.eye(3, dtype=np.float32), np.array([[0, 1, 2]]))
+    >>> native(mesh) is native(mesh)
+    True
+    >>> before = native(mesh)
+    >>> mesh.positions = 2 * mesh.positions
+    >>> native(mesh) is before
+    False
+    """
+    sources = _sources(m)
+    kept = m._prepared
+    if kept is not None and len(kept[0]) == len(sources) and all(a is b for a, b in zip(kept[0], sources)):
+        return kept[1]
+    built = _build(m)
+    # The sources are held (not their ids), so that a replaced array cannot hand its id to a new one.
+    m._prepared = (sources, built)
+    return built
+
+
+def _build(m: Mesh) -> "_persp.Mesh":
     mats = m.materials or [Material()]
     materials = [(str(mt.name), _rgba(mt.diffuse), _texture(mt.texture, "materials.texture")) for mt in mats]
     ids = None if m.material_ids is None else _convert.index_rows(np.asarray(m.material_ids).reshape(-1, 1), "material_ids", 1).astype(np.int64).reshape(-1)

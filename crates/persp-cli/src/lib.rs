@@ -2,6 +2,7 @@
 //! cargo binary and the Python console script are the same program.
 
 mod compare;
+mod dataset;
 mod demo;
 mod demo_scene;
 mod info;
@@ -27,6 +28,7 @@ enum Command {
     Render(render::Args),
     Info(info::Args),
     Compare(compare::Args),
+    Dataset(dataset::Args),
 }
 
 /// Runs the command line with `args` (program name first) and returns the process exit code.
@@ -48,6 +50,7 @@ where
         Command::Render(args) => render::run(args),
         Command::Info(args) => info::run(args),
         Command::Compare(args) => compare::run(args),
+        Command::Dataset(args) => dataset::run(args),
     };
     match result {
         Ok(()) => 0,

@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use glam::{DMat4, DVec3};
 use persp_core::{CullMode, Resolution};
 use persp_io::views;
-use persp_io::{Background, Camera, Colormap, FileFormat, Filter, Lens, Mesh, RenderOptions, Shade, render, save_array, save_arrays};
+use persp_io::{Background, Camera, Colormap, FileFormat, Filter, Lens, Mesh, Prepared, RenderOptions, Shade, save_array, save_arrays};
 
 use crate::demo::parse_size;
 
@@ -161,8 +161,10 @@ pub fn run(args: Args) -> Result<()> {
         bar
     });
     let start = Instant::now();
+    // Prepared once: the views share the mip chains and face normals.
+    let mesh = Prepared::new(mesh);
     for (i, camera) in cameras.iter().enumerate() {
-        let out = render(&mesh, camera, res, &opts)?;
+        let out = mesh.render(camera, res, &opts)?;
         let path = numbered(&args.output, i, n);
         match FileFormat::from_path(&path)? {
             FileFormat::Npz => save_arrays(&path, &out.gbuffer)?,

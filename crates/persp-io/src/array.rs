@@ -23,6 +23,26 @@ impl ArrayData {
         self.len() == 0
     }
 
+    /// Appends `more`'s values (of the same element type: the rows of a stacked array).
+    ///
+    /// ```
+    /// use persp_io::ArrayData;
+    /// let mut a = ArrayData::I32(vec![1]);
+    /// a.append(ArrayData::I32(vec![2, 3])).unwrap();
+    /// assert_eq!(a, ArrayData::I32(vec![1, 2, 3]));
+    /// assert!(a.append(ArrayData::U8(vec![4])).is_err());
+    /// ```
+    pub fn append(&mut self, more: ArrayData) -> crate::Result<()> {
+        match (self, more) {
+            (ArrayData::F32(a), ArrayData::F32(b)) => a.extend(b),
+            (ArrayData::I32(a), ArrayData::I32(b)) => a.extend(b),
+            (ArrayData::U8(a), ArrayData::U8(b)) => a.extend(b),
+            (ArrayData::U16(a), ArrayData::U16(b)) => a.extend(b),
+            _ => return Err(crate::IoError::argument("array", "cannot append values of another element type")),
+        }
+        Ok(())
+    }
+
     /// The values as f32 (exact for every type but `i32` beyond 2^24).
     pub fn to_f32(&self) -> Vec<f32> {
         match self {

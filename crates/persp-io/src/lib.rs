@@ -6,6 +6,7 @@
 //! - [`camera`]: the camera model (look-at, orthographic, OpenCV pinhole) to clip space.
 //! - [`render`]: a mesh and a [`Camera`] to a shaded image ([`shade`] lists the
 //!   modes) and its G-buffer.
+//! - [`Prepared`]: a mesh made ready for many views (mip chains, face normals kept).
 //! - [`views`]: default framing, orbits and camera files (JSON) for a mesh.
 //! - [`save_array`], [`save_arrays`]: PNG, EXR, NPY and NPZ ([`save`] has the table).
 //!
@@ -16,6 +17,7 @@ pub mod camera;
 pub mod error;
 pub mod load;
 pub mod mesh;
+pub mod prepared;
 pub mod render;
 pub mod save;
 pub mod shade;
@@ -28,6 +30,7 @@ pub use error::{IoError, Location, Result};
 pub use glam;
 pub use load::{Loaded, MeshFormat, load_mesh};
 pub use mesh::{Material, Mesh, MeshData, Texture};
+pub use prepared::Prepared;
 pub use render::{Background, RenderOptions, Rendered, render};
 pub use save::{FileFormat, save_array, save_arrays};
 pub use shade::{Colormap, Shade, sample::Filter};

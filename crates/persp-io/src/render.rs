@@ -12,7 +12,8 @@ use persp_core::{
 use crate::array::{Array, ArrayData};
 use crate::camera::Camera;
 use crate::error::{IoError, Result};
-use crate::mesh::{Mesh, face_normal};
+use crate::mesh::Mesh;
+use crate::prepared::Derived;
 use crate::shade::legend::Canvas;
 use crate::shade::sample::{self, Filter};
 use crate::shade::{self, Colormap, Shade, Surface};
@@ -113,7 +114,15 @@ pub struct Rendered {
 /// let out = render(&mesh, &cam, Resolution::new(32, 32).unwrap(), &RenderOptions::default()).unwrap();
 /// assert_eq!(out.image.shape(), &[32, 32, 3]);
 /// ```
+///
+/// Each call rebuilds what a [`Prepared`](crate::Prepared) mesh keeps (the textures' mip chains
+/// above all): render a mesh from many cameras through one.
 pub fn render(mesh: &Mesh, camera: &Camera, res: Resolution, opts: &RenderOptions) -> Result<Rendered> {
+    draw(mesh, &Derived::new(mesh), camera, res, opts)
+}
+
+/// [`render`] with the derived parts of `mesh` taken from (and kept in) `derived`.
+pub(crate) fn draw(mesh: &Mesh, derived: &Derived, camera: &Camera, res: Resolution, opts: &RenderOptions) -> Result<Rendered> {
     shade::check(opts.shade, mesh)?;
     let clip = camera.project(mesh.positions(), Some(res))?;
     let tri = mesh.triangles();
@@ -131,10 +140,7 @@ pub fn render(mesh: &Mesh, camera: &Camera, res: Resolution, opts: &RenderOption
             v
         }
         None => {
-            let faces: Vec<[f32; 3]> = tri
-                .iter()
-                .map(|t| face_normal(mesh.positions()[t[0] as usize], mesh.positions()[t[1] as usize], mesh.positions()[t[2] as usize]))
-                .collect();
+            let faces = derived.face_normals(mesh);
             frags.tri_id.iter().flat_map(|&t| if t < 0 { [0.0; 3] } else { faces[t as usize] }).collect()
         }
     };
@@ -149,16 +155,19 @@ pub fn render(mesh: &Mesh, camera: &Camera, res: Resolution, opts: &RenderOption
                 InterpMode::Perspective,
                 opts.threads,
             )?;
-            let texels = mesh
-                .materials()
-                .iter()
-                .map(|m| {
-                    m.texture
-                        .as_ref()
-                        .map(|tex| sample::sample_all(tex, &d.values, &d.d_dx, &d.d_dy, opts.filter, opts.threads))
-                        .transpose()
-                })
-                .collect::<Result<Vec<_>>>()?;
+            // Only the lit shades read texels: the others skip sampling (and the mip chains).
+            let texels = if shade::reads_texels(opts.shade) {
+                (0..mesh.materials().len())
+                    .map(|k| {
+                        derived
+                            .texture(mesh, k)?
+                            .map(|tex| sample::sample_all(tex, &d.values, &d.d_dx, &d.d_dy, opts.filter, opts.threads))
+                            .transpose()
+                    })
+                    .collect::<Result<Vec<_>>>()?
+            } else {
+                Vec::new()
+            };
             (Some(d.values), texels)
         }
         Some(u) => (Some(interp(u.as_flattened(), 2)?), Vec::new()),

@@ -53,10 +53,51 @@ pub fn depth_planes(view: &DMat4, (center, radius): (DVec3, f64)) -> (f64, f64) 
 /// The camera of `persp render model.obj` with no camera options: the whole mesh in view from
 /// `direction` (default [`DEFAULT_DIRECTION`]), perspective with `fov` or orthographic.
 pub fn framed(mesh: &Mesh, direction: Option<DVec3>, ortho: bool, fov: f64, aspect: f64) -> Result<Camera> {
-    let (center, radius) = sphere(mesh);
-    let radius = radius * FRAME_MARGIN;
+    framed_up(sphere(mesh), direction.unwrap_or(DEFAULT_DIRECTION), DVec3::Y, ortho, fov, aspect)
+}
+
+/// [`framed`] for the bounding sphere `s`, with `up` as the image's up direction.
+fn framed_up((center, radius): (DVec3, f64), direction: DVec3, up: DVec3, ortho: bool, fov: f64, aspect: f64) -> Result<Camera> {
     let lens = if ortho { Lens::orthographic(1.0)? } else { Lens::perspective(fov)? };
-    Camera::fit_sphere(center, radius, direction.unwrap_or(DEFAULT_DIRECTION), DVec3::Y, lens, aspect)
+    Camera::fit_sphere(center, radius * FRAME_MARGIN, direction, up, lens, aspect)
+}
+
+/// `n` framed cameras looking at the mesh's center from directions drawn independently and
+/// uniformly over the sphere (uniform by area: `y = 1 - 2u` and azimuth `2 pi v`, with `u`, `v`
+/// in `[0, 1)` from a SplitMix64 stream seeded with `seed`), so a seed gives the same cameras
+/// on every machine. The image's up is +y, or +z for a direction within 1e-6 of vertical
+/// (where +y is no up).
+pub fn sphere_views(mesh: &Mesh, n: usize, seed: u64, ortho: bool, fov: f64, aspect: f64) -> Result<Vec<Camera>> {
+    let s = sphere(mesh);
+    let mut rng = SplitMix64(seed);
+    (0..n)
+        .map(|_| {
+            let y = 1.0 - 2.0 * rng.unit();
+            let azimuth = std::f64::consts::TAU * rng.unit();
+            let r = (1.0 - y * y).max(0.0).sqrt();
+            let d = DVec3::new(r * azimuth.sin(), y, r * azimuth.cos());
+            let up = if r < 1e-6 { DVec3::Z } else { DVec3::Y };
+            framed_up(s, d, up, ortho, fov, aspect)
+        })
+        .collect()
+}
+
+/// SplitMix64 (Steele, Lea and Flood 2014): a tiny generator with a fixed, documented stream.
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// A uniform number in `[0, 1)` from the top 53 bits.
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
 }
 
 /// `n` framed cameras evenly spaced around the vertical (+y) axis through the mesh's center,
@@ -213,6 +254,28 @@ mod tests {
         assert!((near - 8.0 * 0.99).abs() < 1e-12 && (far - 12.0 * 1.01).abs() < 1e-12);
         let (near, far) = depth_planes(&view, (DVec3::ZERO, 20.0));
         assert!(near > 0.0 && near == far * 1e-3);
+    }
+
+    #[test]
+    fn splitmix64_matches_the_reference_stream() {
+        // The first outputs for seed 1234567 of the reference C implementation.
+        let mut rng = SplitMix64(1234567);
+        let got: Vec<u64> = (0..3).map(|_| rng.next()).collect();
+        assert_eq!(got, [6457827717110365317, 3203168211198807973, 9817491932198370423]);
+    }
+
+    #[test]
+    fn sphere_views_are_seeded_and_framed() {
+        let mesh = unit_tri();
+        let a = sphere_views(&mesh, 5, 7, false, 45.0, 1.0).unwrap();
+        let b = sphere_views(&mesh, 5, 7, false, 45.0, 1.0).unwrap();
+        let c = sphere_views(&mesh, 5, 8, false, 45.0, 1.0).unwrap();
+        assert_eq!(a.iter().map(Camera::eye).collect::<Vec<_>>(), b.iter().map(Camera::eye).collect::<Vec<_>>());
+        assert_ne!(a[0].eye(), c[0].eye());
+        let (center, _) = sphere(&mesh);
+        for cam in &a {
+            assert!((cam.forward() - (center - cam.eye()).normalize()).length() < 1e-9);
+        }
     }
 
     #[test]

@@ -66,6 +66,17 @@ fn points_sphere(points: &[[f32; 3]]) -> (DVec3, f64) {
     mesh.map_or((DVec3::ZERO, 1.0), |m| views::sphere(&m))
 }
 
+/// The points (N, 3) as a mesh of no triangles, for the framing functions of `views`.
+fn points_mesh(points: &PyReadonlyArray2<'_, f32>) -> PyResult<persp_io::Mesh> {
+    let pts: &[[f32; 3]] = rows(points, "points")?;
+    persp_io::Mesh::new(persp_io::MeshData { positions: pts.to_vec(), ..Default::default() }).map_err(io_to_py)
+}
+
+/// Framed cameras with their depth planes left to fit what is rendered.
+fn unfitted(cams: persp_io::Result<Vec<camera::Camera>>) -> PyResult<Vec<Camera>> {
+    cams.map_err(io_to_py)?.into_iter().map(|c| Camera::new(c.view, c.projection.lens(), None, None)).collect()
+}
+
 #[pymethods]
 impl Camera {
     #[staticmethod]
@@ -122,10 +133,31 @@ impl Camera {
     #[staticmethod]
     #[pyo3(signature = (points, direction, fov, ortho, aspect))]
     fn fit(points: PyReadonlyArray2<'_, f32>, direction: Option<[f64; 3]>, fov: f64, ortho: bool, aspect: f64) -> PyResult<Camera> {
-        let pts: &[[f32; 3]] = rows(&points, "points")?;
-        let mesh = persp_io::Mesh::new(persp_io::MeshData { positions: pts.to_vec(), ..Default::default() }).map_err(io_to_py)?;
-        let cam = views::framed(&mesh, direction.map(Into::into), ortho, fov, aspect).map_err(io_to_py)?;
+        let cam = views::framed(&points_mesh(&points)?, direction.map(Into::into), ortho, fov, aspect).map_err(io_to_py)?;
         Camera::new(cam.view, cam.projection.lens(), None, None)
+    }
+
+    /// `n` cameras framing `points` from around the vertical axis (`persp_io::views::orbit`).
+    #[staticmethod]
+    #[pyo3(signature = (points, n, direction, fov, ortho, aspect))]
+    fn orbit(
+        points: PyReadonlyArray2<'_, f32>,
+        n: usize,
+        direction: Option<[f64; 3]>,
+        fov: f64,
+        ortho: bool,
+        aspect: f64,
+    ) -> PyResult<Vec<Camera>> {
+        let mesh = points_mesh(&points)?;
+        unfitted(views::orbit(&mesh, n, direction.map(Into::into), ortho, fov, aspect))
+    }
+
+    /// `n` cameras framing `points` from seeded uniform directions (`persp_io::views::sphere_views`).
+    #[staticmethod]
+    #[pyo3(signature = (points, n, seed, fov, ortho, aspect))]
+    fn sphere(points: PyReadonlyArray2<'_, f32>, n: usize, seed: u64, fov: f64, ortho: bool, aspect: f64) -> PyResult<Vec<Camera>> {
+        let mesh = points_mesh(&points)?;
+        unfitted(views::sphere_views(&mesh, n, seed, ortho, fov, aspect))
     }
 
     /// Clip-space positions (N, 4) of world points (N, 3); `size` = (height, width) supplies the

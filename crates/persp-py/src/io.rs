@@ -60,11 +60,12 @@ fn load_mesh(py: Python<'_>, path: PathBuf) -> PyResult<Py<PyDict>> {
 /// One material from Python: name, RGBA diffuse, optional (H, W, 4) uint8 texture.
 type PyMaterial<'py> = (String, [f32; 4], Option<PyReadonlyArray3<'py, u8>>);
 
-/// A checked `persp_io::Mesh` (the arrays of `persp.Mesh` as `python/persp/mesh.py` converts
-/// them), made once and rendered as often as wanted.
+/// A checked, prepared `persp_io::Mesh` (the arrays of `persp.Mesh` as `python/persp/mesh.py`
+/// converts them), made once and rendered as often as wanted: its mip chains and face normals
+/// are built by the first render that needs them and kept (`persp_io::Prepared`).
 #[pyclass(frozen, name = "Mesh", module = "persp._persp")]
 pub struct NativeMesh {
-    inner: persp_io::Mesh,
+    inner: persp_io::Prepared,
 }
 
 #[pymethods]
@@ -98,7 +99,7 @@ impl NativeMesh {
             material_ids,
             materials: materials.into_iter().map(material).collect::<PyResult<_>>()?,
         };
-        Ok(NativeMesh { inner: persp_io::Mesh::new(data).map_err(io_to_py)? })
+        Ok(NativeMesh { inner: persp_io::Prepared::new(persp_io::Mesh::new(data).map_err(io_to_py)?) })
     }
 }
 
@@ -179,13 +180,58 @@ fn render<'py>(
     options: &Bound<'py, RenderOptions>,
 ) -> PyResult<Rendered<'py>> {
     let (mesh, options) = (&mesh.get().inner, options.get());
-    let cam = camera.resolve(persp_io::views::sphere(mesh))?;
-    let out = py.detach(|| persp_io::render(mesh, &cam, options.res, &options.inner)).map_err(io_to_py)?;
+    let cam = camera.resolve(mesh.sphere())?;
+    let out = py.detach(|| mesh.render(&cam, options.res, &options.inner)).map_err(io_to_py)?;
     let d = PyDict::new(py);
     for a in out.gbuffer {
         d.set_item(a.name().to_string(), array_to_py(py, a)?)?;
     }
     Ok((d, out.depth_range))
+}
+
+/// The G-buffer arrays named in `keep` (all with `None`) of a render of `mesh` from every camera,
+/// each stacked along a new first axis (one row per camera), and each view's depth range.
+type RenderedViews<'py> = (Bound<'py, PyDict>, Vec<Option<(f32, f32)>>);
+
+/// Renders `mesh` from each of `cameras` (see [`RenderedViews`]); one array per name is grown
+/// view by view, so only the arrays kept are held for every view.
+#[pyfunction]
+#[pyo3(signature = (mesh, cameras, options, keep))]
+fn render_views<'py>(
+    py: Python<'py>,
+    mesh: &Bound<'py, NativeMesh>,
+    cameras: Vec<PyRef<'py, Camera>>,
+    options: &Bound<'py, RenderOptions>,
+    keep: Option<Vec<String>>,
+) -> PyResult<RenderedViews<'py>> {
+    let (mesh, options) = (&mesh.get().inner, options.get());
+    let cams = cameras.iter().map(|c| c.resolve(mesh.sphere())).collect::<PyResult<Vec<_>>>()?;
+    let (stacked, ranges) = py
+        .detach(|| -> persp_io::Result<_> {
+            // (name, shape of one view, every view's values)
+            let mut stacked: Vec<(String, Vec<usize>, ArrayData)> = Vec::new();
+            let mut ranges = Vec::with_capacity(cams.len());
+            for cam in &cams {
+                let out = mesh.render(cam, options.res, &options.inner)?;
+                ranges.push(out.depth_range);
+                let kept = out.gbuffer.into_iter().filter(|a| keep.as_ref().is_none_or(|k| k.iter().any(|n| n == a.name())));
+                if stacked.is_empty() {
+                    stacked = kept.map(|a| (a.name().to_string(), a.shape().to_vec(), a.into_data())).collect();
+                } else {
+                    for ((_, _, all), a) in stacked.iter_mut().zip(kept) {
+                        all.append(a.into_data())?;
+                    }
+                }
+            }
+            Ok((stacked, ranges))
+        })
+        .map_err(io_to_py)?;
+    let d = PyDict::new(py);
+    for (name, shape, data) in stacked {
+        let all = Array::new(name.as_str(), [vec![cams.len()], shape].concat(), data).map_err(io_to_py)?;
+        d.set_item(name, array_to_py(py, all)?)?;
+    }
+    Ok((d, ranges))
 }
 
 fn array_to_py<'py>(py: Python<'py>, a: Array) -> PyResult<Bound<'py, PyAny>> {
@@ -234,6 +280,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RenderOptions>()?;
     m.add_function(wrap_pyfunction!(load_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;
+    m.add_function(wrap_pyfunction!(render_views, m)?)?;
     m.add_function(wrap_pyfunction!(save, m)?)?;
     Ok(())
 }

@@ -122,7 +122,7 @@ pub struct Surface<'a> {
     /// 4 per pixel, where the mesh has vertex colors.
     pub color: Option<&'a [f32]>,
     /// Per material: its texture sampled at every pixel (`sample::sample_all`), where it has
-    /// one and the mesh has uvs.
+    /// one, the mesh has uvs and the shade reads texels ([`reads_texels`]).
     pub texels: &'a [Option<Vec<[f32; 4]>>],
 }
 
@@ -153,6 +153,11 @@ pub fn view_depth(s: &Surface, camera: &Camera) -> (Vec<f32>, Option<(f32, f32)>
 
 fn point(v: &[f32], p: usize) -> DVec3 {
     DVec3::new(v[3 * p] as f64, v[3 * p + 1] as f64, v[3 * p + 2] as f64)
+}
+
+/// Whether `shade` reads the material textures (the lit modes and albedo; the others show data).
+pub fn reads_texels(shade: Shade) -> bool {
+    matches!(shade, Shade::Albedo | Shade::Lambert | Shade::Phong)
 }
 
 /// The RGBA image (alpha 1 where covered, 0 elsewhere) for one of the color modes, the lit ones

@@ -8,12 +8,17 @@ use crate::mesh::Texture;
 /// How a texture is read: the core's filters (nearest, bilinear, trilinear, anisotropic).
 pub type Filter = texture::Filter;
 
+/// The core texture (linear light, full mip chain) of a mesh texture. Texels are sRGB-encoded
+/// colour (glTF's rule for base color, MTL's `map_Kd` in practice), so RGB is decoded before
+/// filtering and alpha is kept linear, as `persp.Texture` does by default.
+pub fn prepare(tex: &Texture) -> crate::Result<texture::Texture> {
+    Ok(texture::Texture::from_u8(tex.texels.as_flattened(), tex.width as usize, tex.height as usize, 4, ColorSpace::Srgb)?)
+}
+
 /// The texture's linear-light RGBA at every pixel's uv, with the uv derivatives for the level of
-/// detail. Texels are sRGB-encoded colour (glTF's rule for base color, MTL's `map_Kd` in
-/// practice), so RGB is decoded before filtering and alpha is kept linear, as `persp.Texture`
-/// does by default. `uv`, `d_dx`, `d_dy` hold 2 values a pixel.
+/// detail. `uv`, `d_dx`, `d_dy` hold 2 values a pixel.
 pub fn sample_all(
-    tex: &Texture,
+    tex: &texture::Texture,
     uv: &[f32],
     d_dx: &[f32],
     d_dy: &[f32],
@@ -21,9 +26,7 @@ pub fn sample_all(
     threads: Option<usize>,
 ) -> crate::Result<Vec<[f32; 4]>> {
     let [uv, dx, dy] = [uv, d_dx, d_dy].map(|v| v.as_chunks::<2>().0);
-    let texels = tex.texels.as_flattened();
-    let core = texture::Texture::from_u8(texels, tex.width as usize, tex.height as usize, 4, ColorSpace::Srgb)?;
     let sampler = Sampler { filter, wrap: [Wrap::Repeat; 2], ..Sampler::default() };
-    let rgba = texture::sample(&core, uv, Some((dx, dy)), &sampler, threads)?;
+    let rgba = texture::sample(tex, uv, Some((dx, dy)), &sampler, threads)?;
     Ok(rgba.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect())
 }

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
-from typing import Any, Dict, Union
+from typing import Any, Dict, List, Tuple, Union
 
 import numpy as np
 
@@ -46,11 +46,18 @@ def load_mesh(path: Union[str, Path]) -> Mesh:
         ValueError: the file is malformed (the message names the line or byte offset), uses an
             unsupported feature, or claims more data than it holds.
     """
-    d = _persp.load_mesh(str(path))
-    for w in d["warnings"]:
+    mesh, found = load_mesh_quietly(path)
+    for w in found:
         warnings.warn(w, PerspWarning, stacklevel=2)
+    return mesh
+
+
+def load_mesh_quietly(path: Union[str, Path]) -> Tuple[Mesh, List[str]]:
+    """``load_mesh`` returning its warnings' messages instead of issuing them (for worker
+    threads, where the warnings filters are not thread-safe)."""
+    d = _persp.load_mesh(str(path))
     mats = [Material(tuple(m["diffuse"]), m["texture"], m["name"], m["texture_path"]) for m in d["materials"]]
-    return Mesh(d["positions"], d["triangles"], d["normals"], d["uvs"], d["colors"], d["material_ids"], mats)
+    return Mesh(d["positions"], d["triangles"], d["normals"], d["uvs"], d["colors"], d["material_ids"], mats), list(d["warnings"])
 
 
 def save(path: Union[str, Path], data: Union[np.ndarray, Dict[str, Any]]) -> None:

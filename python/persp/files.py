@@ -16,6 +16,7 @@ NPY, NPZ).
 
 from __future__ import annotations
 
+import os
 import warnings
 from pathlib import Path
 from typing import Any, Dict, List, Tuple, Union
@@ -23,6 +24,7 @@ from typing import Any, Dict, List, Tuple, Union
 import numpy as np
 
 from . import _convert
+from . import draco
 from . import _persp
 from .mesh import Material, Mesh
 
@@ -39,7 +41,8 @@ def load_mesh(path: Union[str, Path]) -> Mesh:
     OBJ's separate position/normal/uv indices are unified into one vertex stream and polygons
     triangulated; glTF nodes' transforms are applied; STL vertices with identical coordinates
     are merged. Missing textures or material files give a ``PerspWarning`` and the material's
-    diffuse color.
+    diffuse color. Draco-compressed glTF (``KHR_draco_mesh_compression``) is decoded with
+    DracoPy (``persp.draco``; the ``draco`` extra).
 
     Raises:
         FileNotFoundError / OSError: the file cannot be read.
@@ -55,7 +58,16 @@ def load_mesh(path: Union[str, Path]) -> Mesh:
 def load_mesh_quietly(path: Union[str, Path]) -> Tuple[Mesh, List[str]]:
     """``load_mesh`` returning its warnings' messages instead of issuing them (for worker
     threads, where the warnings filters are not thread-safe)."""
-    d = _persp.load_mesh(str(path))
+    try:
+        d = _persp.load_mesh(str(path))
+    except ValueError as e:
+        if draco.EXTENSION not in str(e):
+            raise
+        plain = draco.decompressed_glb(str(path))
+        try:
+            d = _persp.load_mesh(plain)
+        finally:
+            os.remove(plain)
     mats = [Material(tuple(m["diffuse"]), m["texture"], m["name"], m["texture_path"]) for m in d["materials"]]
     return Mesh(d["positions"], d["triangles"], d["normals"], d["uvs"], d["colors"], d["material_ids"], mats), list(d["warnings"])
 

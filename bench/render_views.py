@@ -27,7 +27,7 @@ def make_glb(path: str) -> None:
     import trimesh
     from PIL import Image
 
-    mesh = trimesh.creation.uv_sphere(radius=1.0, count=[121, 129])
+    mesh = trimesh.creation.uv_sphere(radius=1.0, count=[81, 96])
     rng = np.random.default_rng(0)
     texels = rng.integers(0, 256, (2048, 2048, 3), dtype=np.uint8)
     uv = np.c_[np.arctan2(mesh.vertices[:, 0], mesh.vertices[:, 2]) / (2 * np.pi) + 0.5, mesh.vertices[:, 1] * 0.5 + 0.5]

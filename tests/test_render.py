@@ -62,7 +62,8 @@ def test_lambert_sphere_matches_the_ray_cast(tmp_path):
     mesh = persp.load_mesh(path)
     h, w = 40, 48
     cam = persp.Camera.look_at((0.8, 0.6, 3.0), (0, 0, 0))
-    img, g = persp.render(mesh, cam, (h, w), gbuffer=True)
+    # Pixel centres against the ray cast: without antialiasing, which blends them at silhouettes.
+    img, g = persp.render(mesh, cam, (h, w), gbuffer=True, aa=False)
     ids, bary, hit = ray_cast(mesh.positions, mesh.triangles, cam, h, w)
     # Centers well inside a triangle: coverage snaps vertices to 1/256 pixel, so centers within
     # that of an edge may go to the neighbor (a few 1e-3 in barycentric units near a vertex).
@@ -120,7 +121,7 @@ def test_every_shade_mode_on_every_mesh(tmp_path, shade):
 
 def test_triangle_ids_and_transparent_background():
     pos, colors, tri = meshgen.torus()
-    img, g = persp.render((pos, tri), size=(64, 64), shade="triangle", background="transparent", gbuffer=True)
+    img, g = persp.render((pos, tri), size=(64, 64), shade="triangle", background="transparent", gbuffer=True, aa=False)
     assert img.shape == (64, 64, 4)
     assert np.array_equal(img[..., 3] > 0, g["tri_id"] >= 0)
     # One color per triangle id, and different ids look different.
@@ -134,7 +135,7 @@ def test_triangle_ids_and_transparent_background():
 
 def test_depth_gray_is_the_view_depth():
     pos, _, tri = meshgen.torus()
-    img, g = persp.render((pos, tri), size=(48, 48), shade="depth", colormap="gray", gbuffer=True)
+    img, g = persp.render((pos, tri), size=(48, 48), shade="depth", colormap="gray", gbuffer=True, aa=False)
     vd, cov = g["view_depth"], g["tri_id"] >= 0
     lo, hi = vd[cov].min(), vd[cov].max()
     assert img.shape == (48, 48)
@@ -202,3 +203,27 @@ def test_cli_errors_are_one_line(tmp_path, capfd):
     assert "none.obj: No such file" in capfd.readouterr().err
     assert cli("render", bad, "-o", tmp_path / "o.jpg") == 1
     assert not list(tmp_path.glob("o.*"))
+
+
+def test_antialiased_coverage_is_the_exact_area_and_only_edges_change():
+    """The image-sum identity: over a transparent background, the antialiased alpha sums to the
+    quad's exact projected area (shoelace formula on its corners projected in float64)."""
+    pos = np.array([[-0.7, -0.6, 0.2], [0.8, -0.5, -0.3], [0.6, 0.7, -0.1], [-0.5, 0.6, 0.3]], np.float32)
+    tri = np.array([[0, 1, 2], [0, 2, 3]])
+    size = (60, 80)
+    cam = persp.Camera.look_at((0.3, 0.2, 3.0), (0, 0, 0))
+    smooth, g = persp.render((pos, tri), cam, size, shade="normals", background="transparent", gbuffer=True)
+    aliased = persp.render((pos, tri), cam, size, shade="normals", background="transparent", aa=False)
+    m = cam.clip_from_world(size, points=pos)
+    clip = np.c_[pos.astype(np.float64), np.ones(4)] @ m.T
+    x = (clip[:, 0] / clip[:, 3] + 1) * size[1] / 2
+    y = (1 - clip[:, 1] / clip[:, 3]) * size[0] / 2
+    area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    assert abs(smooth[..., 3].sum() - area) < 0.002 * area
+    assert abs(smooth[..., 3].sum() - area) < 0.5 * abs(aliased[..., 3].sum() - area)
+    # Pixels whose 4-neighbours all see the same triangle as they do are left as they were.
+    ids = g["tri_id"]
+    same = np.ones(ids.shape, bool)
+    same[1:-1, 1:-1] = (ids[1:-1, 1:-1] == ids[:-2, 1:-1]) & (ids[1:-1, 1:-1] == ids[2:, 1:-1]) & (ids[1:-1, 1:-1] == ids[1:-1, :-2]) & (ids[1:-1, 1:-1] == ids[1:-1, 2:])
+    assert np.array_equal(smooth[same], aliased[same])
+    assert not np.array_equal(smooth, aliased)

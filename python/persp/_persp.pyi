@@ -293,6 +293,7 @@ class RenderOptions:
         cull: str,
         background: str,
         threads: Optional[int],
+        antialias: bool,
     ) -> "RenderOptions": ...
 
 def render(mesh: Mesh, camera: Camera, options: RenderOptions) -> Tuple[Dict[str, npt.NDArray[Any]], Optional[Tuple[float, float]]]: ...

@@ -28,7 +28,7 @@ SHADES = ("albedo", "normals", "normals-camera", "depth", "uv", "triangle", "bar
 
 
 def _options(size: Tuple[int, int], shade: str, background: Union[str, Sequence[float]], cull: str, filter: str,
-             colormap: str, legend: bool, threads: Optional[int]) -> "_persp.RenderOptions":
+             colormap: str, legend: bool, aa: bool, threads: Optional[int]) -> "_persp.RenderOptions":
     """The checked native options of ``render`` and ``render_views``."""
     h, w = _convert.resolution(size, "size")
     if not isinstance(background, str):
@@ -39,12 +39,13 @@ def _options(size: Tuple[int, int], shade: str, background: Union[str, Sequence[
     return _persp.RenderOptions(
         h, w, shade=_convert.choice(shade, "shade", SHADES), filter=str(filter), colormap=str(colormap),
         legend=bool(legend), cull=str(cull), background=str(background), threads=_convert.threads(threads),
+        antialias=bool(aa),
     )
 
 
 def render(mesh: Any, camera: Optional[Camera] = None, size: Tuple[int, int] = (512, 512), shade: str = "lambert", *,
            background: Union[str, Sequence[float]] = "white", cull: str = "none", filter: str = "trilinear",
-           colormap: str = "viridis", legend: bool = False, gbuffer: bool = False,
+           colormap: str = "viridis", legend: bool = False, gbuffer: bool = False, aa: bool = True,
            threads: Optional[int] = None) -> Union[np.ndarray, Tuple[np.ndarray, Dict[str, np.ndarray]]]:
     """Render a mesh to a float32 image in 0..1.
 
@@ -64,6 +65,8 @@ def render(mesh: Any, camera: Optional[Camera] = None, size: Tuple[int, int] = (
         legend: draw the depth range into "depth" images.
         gbuffer: also return a dict of every G-buffer array (tri_id, bary, depth, w, view_depth,
             position, normal, uv if any, image).
+        aa: antialias the image's silhouette edges (``persp.antialias``, blending in premultiplied
+            alpha); the G-buffer arrays are never antialiased.
 
     Returns:
         (H, W, 3) RGB (sRGB-encoded for the lit shades albedo, lambert and phong, which are
@@ -71,7 +74,7 @@ def render(mesh: Any, camera: Optional[Camera] = None, size: Tuple[int, int] = (
         (H, W, 4) RGBA on a transparent background, (H, W) or (H, W, 2) for gray
         depth; with ``gbuffer=True`` a pair (image, dict).
     """
-    options = _options(size, shade, background, cull, filter, colormap, legend, threads)
+    options = _options(size, shade, background, cull, filter, colormap, legend, aa, threads)
     m = as_mesh(mesh)
     if camera is None:
         h, w = _convert.resolution(size, "size")
@@ -86,13 +89,13 @@ def render(mesh: Any, camera: Optional[Camera] = None, size: Tuple[int, int] = (
 def render_views(mesh: Any, cameras: Sequence[Camera], size: Tuple[int, int] = (512, 512), shade: str = "lambert", *,
                  background: Union[str, Sequence[float]] = "white", cull: str = "none", filter: str = "trilinear",
                  colormap: str = "viridis", legend: bool = False, gbuffer: Union[bool, Sequence[str]] = False,
-                 threads: Optional[int] = None) -> Union[np.ndarray, Tuple[np.ndarray, Dict[str, np.ndarray]]]:
+                 aa: bool = True, threads: Optional[int] = None) -> Union[np.ndarray, Tuple[np.ndarray, Dict[str, np.ndarray]]]:
     """Render a mesh from each of ``cameras`` in one call, batched: what ``render`` gives for
     each camera (the same values), stacked along a new first axis. The mesh is prepared once
     (arrays converted, textures' mip chains built) for all the views.
 
     Args:
-        mesh, size, shade, background, cull, filter, colormap, legend, threads: as ``render``.
+        mesh, size, shade, background, cull, filter, colormap, legend, aa, threads: as ``render``.
         cameras: a non-empty sequence of ``Camera`` (``Camera.orbit`` and ``Camera.sphere`` make
             the usual sets).
         gbuffer: True for every G-buffer array as well, or a list of the names wanted (only those
@@ -111,7 +114,7 @@ def render_views(mesh: Any, cameras: Sequence[Camera], size: Tuple[int, int] = (
     >>> bool(np.array_equal(images[1], persp.render(square, cams[1], (24, 32), shade="normals")))
     True
     """
-    options = _options(size, shade, background, cull, filter, colormap, legend, threads)
+    options = _options(size, shade, background, cull, filter, colormap, legend, aa, threads)
     cams = list(cameras)
     if not cams:
         raise ValueError("cameras: expected at least one camera")

@@ -96,6 +96,10 @@ pub struct Args {
     /// The wireframe's color r,g,b in 0..1.
     #[arg(long, default_value = "0.05,0.05,0.05", value_parser = parse_rgb)]
     wire_color: [f32; 3],
+    /// Do not antialias the image's silhouette edges (antialiased by default; the --gbuffer
+    /// arrays never are).
+    #[arg(long)]
+    no_aa: bool,
     /// Worker threads (default: PERSP_NUM_THREADS, else all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -153,6 +157,7 @@ pub fn run(args: Args) -> Result<()> {
         background: args.background,
         threads: args.threads,
         wireframe: args.wireframe.then_some(args.wire_color),
+        antialias: !args.no_aa,
     };
     let n = cameras.len();
     let bar = (n > 2).then(|| {

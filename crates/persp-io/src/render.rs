@@ -2,7 +2,8 @@
 //! shade, composite over the background. What the CLI and the Python `persp.render` call.
 
 use persp_core::{
-    Attributes, ClipMesh, CullMode, InterpMode, RasterOptions, Resolution,
+    Attributes, ClipMesh, CullMode, Fragments, InterpMode, RasterOptions, Resolution,
+    antialias::{Silhouettes, antialias},
     derivatives::interpolate_with_derivatives,
     interpolate,
     lines::{LineOptions, draw_wireframe},
@@ -67,7 +68,7 @@ impl std::str::FromStr for Background {
 }
 
 /// Options of [`render`].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RenderOptions {
     pub shade: Shade,
     pub filter: Filter,
@@ -81,6 +82,25 @@ pub struct RenderOptions {
     /// depth-tested against the surface with a per-triangle slope bias, so edges on the visible
     /// surface show and edges behind it stay hidden).
     pub wireframe: Option<[f32; 3]>,
+    /// Antialias the image's silhouette edges (`persp_core::antialias`; on by default, since an
+    /// image is for looking at). The G-buffer arrays are never antialiased.
+    pub antialias: bool,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            shade: Shade::default(),
+            filter: Filter::default(),
+            colormap: Colormap::default(),
+            legend: false,
+            cull: CullMode::default(),
+            background: Background::default(),
+            threads: None,
+            wireframe: None,
+            antialias: true,
+        }
+    }
 }
 
 /// A shaded image and the G-buffer behind it.
@@ -197,6 +217,9 @@ pub(crate) fn draw(mesh: &Mesh, derived: &Derived, camera: &Camera, res: Resolut
     {
         Canvas { rgba: &mut rgba, width: w, height: h }.depth_legend(near, far, shade::color::viridis);
     }
+    if opts.antialias {
+        rgba = antialias_straight(&frags, &clip, tri, rgba, opts.threads)?;
+    }
     if let Some(color) = opts.wireframe {
         let mut wire = frags.clone();
         let (out, prims) = wire.split_mut();
@@ -232,6 +255,32 @@ fn normalize(v: &mut [f32]) {
     if len > 0.0 {
         v.iter_mut().for_each(|c| *c /= len);
     }
+}
+
+/// `pixels` (straight alpha, the last channel coverage) antialiased at silhouettes: blended in
+/// premultiplied form, where a mix of a covered and an empty pixel is the mix of their colours
+/// weighted by coverage, then made straight again.
+fn antialias_straight(
+    frags: &Fragments,
+    clip: &[[f32; 4]],
+    tri: &[[u32; 3]],
+    mut pixels: Vec<f32>,
+    threads: Option<usize>,
+) -> Result<Vec<f32>> {
+    let c = pixels.len() / frags.res.pixels();
+    for px in pixels.chunks_exact_mut(c) {
+        let a = px[c - 1];
+        px[..c - 1].iter_mut().for_each(|v| *v *= a);
+    }
+    let input = Silhouettes { frags: frags.view(), depth: &frags.depth, pos: clip, tri, topology: None };
+    let mut out = antialias(input, &pixels, c, threads)?;
+    for px in out.chunks_exact_mut(c) {
+        let a = px[c - 1];
+        if a > 0.0 {
+            px[..c - 1].iter_mut().for_each(|v| *v = (*v / a).min(1.0));
+        }
+    }
+    Ok(out)
 }
 
 /// Puts straight-alpha pixels (4 or 2 channels, the last being coverage) over the background.

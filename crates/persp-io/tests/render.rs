@@ -37,8 +37,10 @@ fn hit(r: usize, c: usize, n: DVec3) -> (DVec3, DVec3) {
     (EYE + s * dir, dir)
 }
 
+/// Renders without antialiasing: these tests compare pixel centres with the ray cast, and
+/// antialiasing blends the pixels next to silhouettes (`antialiased_coverage_is_the_exact_area`).
 fn run(mesh: &Mesh, opts: RenderOptions) -> Rendered {
-    render(mesh, &camera(), Resolution::new(N as i64, N as i64).unwrap(), &opts).unwrap()
+    render(mesh, &camera(), Resolution::new(N as i64, N as i64).unwrap(), &RenderOptions { antialias: false, ..opts }).unwrap()
 }
 
 fn f32s(a: &Array) -> &[f32] {
@@ -265,4 +267,34 @@ fn textured_albedo_is_mip_mapped_when_minified() {
     assert!(worst < 0.05, "trilinear should average the checker to srgb(0.5) = {mean}, off by {worst}");
     let nearest = gray(Filter::Nearest);
     assert!(nearest.iter().all(|&v| v == 0.0 || v == 1.0), "nearest reads single texels");
+}
+
+/// The image-sum identity of analytic antialiasing: over a transparent background, the sum of
+/// the antialiased coverage alpha is the square's exact projected area (its four corners
+/// projected in f64, the shoelace formula), far closer than the count of covered pixels.
+#[test]
+fn antialiased_coverage_is_the_exact_area() {
+    let (mesh, _) = tilted_square(0.7, 0.5);
+    let res = Resolution::new(N as i64, N as i64).unwrap();
+    let opts = RenderOptions { shade: Shade::Normals, background: Background::Transparent, ..Default::default() };
+    assert!(opts.antialias, "images are antialiased by default");
+    let coverage = |opts: &RenderOptions| -> f64 {
+        let out = render(&mesh, &camera(), res, opts).unwrap();
+        f32s(&out.image).chunks_exact(4).map(|px| px[3] as f64).sum()
+    };
+    let cam = camera();
+    let m = cam.clip_from_world(Some(res)).unwrap();
+    let corners: Vec<(f64, f64)> = mesh
+        .positions()
+        .iter()
+        .map(|p| {
+            let c = m * persp_io::glam::DVec4::new(p[0] as f64, p[1] as f64, p[2] as f64, 1.0);
+            ((c.x / c.w + 1.0) * N as f64 / 2.0, (1.0 - c.y / c.w) * N as f64 / 2.0)
+        })
+        .collect();
+    let area = 0.5 * (0..4).map(|i| corners[i].0 * corners[(i + 1) % 4].1 - corners[(i + 1) % 4].0 * corners[i].1).sum::<f64>().abs();
+    let smooth = coverage(&opts);
+    let aliased = coverage(&RenderOptions { antialias: false, ..opts });
+    assert!((smooth - area).abs() < 0.002 * area, "antialiased {smooth} vs exact {area}");
+    assert!((smooth - area).abs() < 0.5 * (aliased - area).abs(), "antialiased {smooth}, aliased {aliased}, exact {area}");
 }

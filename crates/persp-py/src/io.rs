@@ -140,7 +140,7 @@ pub struct RenderOptions {
 #[pymethods]
 impl RenderOptions {
     #[new]
-    #[pyo3(signature = (height, width, *, shade, filter, colormap, legend, cull, background, threads))]
+    #[pyo3(signature = (height, width, *, shade, filter, colormap, legend, cull, background, threads, antialias))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         height: i64,
@@ -152,6 +152,7 @@ impl RenderOptions {
         cull: &str,
         background: &str,
         threads: Option<usize>,
+        antialias: bool,
     ) -> PyResult<Self> {
         let res = persp_core::Resolution::new(height, width).map_err(|e| errors::renamed(e, "resolution", "size"))?;
         let inner = persp_io::RenderOptions {
@@ -163,6 +164,7 @@ impl RenderOptions {
             background: background.parse::<Background>().map_err(io_to_py)?,
             threads,
             wireframe: None,
+            antialias,
         };
         Ok(RenderOptions { res, inner })
     }

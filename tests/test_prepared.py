@@ -48,7 +48,7 @@ def test_the_native_mesh_is_kept_until_a_part_is_replaced():
     # A new texture object: rebuilt, and the render shows the new texture (a flat red one).
     mesh.materials[0].texture = np.full((8, 8, 4), [255, 0, 0, 255], np.uint8)
     assert native(mesh) is not first
-    red = persp.render(mesh, CAMERAS[0], (32, 32), "albedo")
+    red = persp.render(mesh, CAMERAS[0], (32, 32), "albedo", aa=False)  # covered pixels unblended
     covered = persp.render(mesh, CAMERAS[0], (32, 32), "triangle", gbuffer=True)[1]["tri_id"] >= 0
     assert not np.array_equal(before, red)
     assert np.allclose(red[covered], [1, 0, 0], atol=1e-6)
@@ -61,7 +61,7 @@ def test_the_native_mesh_is_kept_until_a_part_is_replaced():
     mesh.materials[0].diffuse = (0.5, 0.5, 0.5, 1.0)
     assert np.array_equal(persp.render(mesh, shifted, (32, 32), "albedo"), persp.render(fresh(mesh), shifted, (32, 32), "albedo"))
     mesh.materials = [persp.Material((0, 1, 0, 1))]
-    assert np.allclose(persp.render(mesh, shifted, (32, 32), "albedo")[covered], [0, 1, 0], atol=1e-6)
+    assert np.allclose(persp.render(mesh, shifted, (32, 32), "albedo", aa=False)[covered], [0, 1, 0], atol=1e-6)
 
 
 def test_a_mesh_with_a_prepared_form_still_pickles():

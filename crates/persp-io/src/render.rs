@@ -234,11 +234,13 @@ pub(crate) fn draw(mesh: &Mesh, derived: &Derived, camera: &Camera, res: Resolut
     }
     let image = composite(rgba, h, w, opts.background)?;
     let f32s = |name: &str, c: usize, v: Vec<f32>| Array::new(name, if c == 1 { vec![h, w] } else { vec![h, w, c] }, ArrayData::F32(v));
+    // The G-buffer planes move into the arrays (no copies: the fragments are not read again).
+    let persp_core::Fragments { tri_id, bary, depth, w: clip_w, .. } = frags;
     let mut gbuffer = vec![
-        Array::new("tri_id", vec![h, w], ArrayData::I32(frags.tri_id.clone()))?,
-        f32s("bary", 3, frags.bary.as_flattened().to_vec())?,
-        f32s("depth", 1, frags.depth.clone())?,
-        f32s("w", 1, frags.w.clone())?,
+        Array::new("tri_id", vec![h, w], ArrayData::I32(tri_id))?,
+        f32s("bary", 3, bary.into_flattened())?,
+        f32s("depth", 1, depth)?,
+        f32s("w", 1, clip_w)?,
         f32s("view_depth", 1, view_depth)?,
         f32s("position", 3, position)?,
         f32s("normal", 3, normal)?,

@@ -252,17 +252,21 @@ def report(results: dict, args: argparse.Namespace) -> str:
             best = frames(res, t, "persp")
             sec = median(best) / 1e3
             raster = raster_ms(res, t)
-            rows.append([case, str(t), stat(reused), stat(fresh), f"{raster:.1f}", stat(gl_full), stat(gl_noread),
-                         f"{median(best) / median(gl_full):.2f}", f"{min(best) / min(gl_full):.2f}",
+            plain = median(fresh)
+            rows.append([case, str(t), stat(fresh), stat(reused), f"{plain / median(best):.2f}", f"{raster:.1f}", stat(gl_full),
+                         stat(gl_noread), f"{plain / median(gl_full):.2f}", f"{median(best) / median(gl_full):.2f}",
+                         f"{plain / median(gl_noread):.2f}", f"{min(best) / min(gl_full):.2f}",
                          f"{res['triangles'] / sec / 1e6:.3g}",
                          f"{res['covered'] / sec / 1e6:.3g}", f"{r['load']:.1f}"])
-    out.append("Frame times in ms, median [min-max]. The ratio uses persp 'reused' (out= buffers) where "
-               "persp has it, else 'fresh'; llvmpipe includes upload and readback.")
-    out.append("'persp raster' is the rasterize part of the ratio's persp column (the rest is interpolate); "
-               "'ratio of mins' is the less load-sensitive ratio of the fastest frames; "
+    out.append("Frame times in ms, median [min-max]. 'plain' is persp.rasterize returning new arrays (what a "
+               "loop of plain calls gets), 'out=' reuses the previous frame's buffers; llvmpipe includes "
+               "upload and readback, 'no readback' leaves the frame in its framebuffer (the strict comparison).")
+    out.append("'persp raster' is the rasterize part of the out= column (the rest is interpolate); "
+               "'ratio of mins' is the less load-sensitive out= / llvmpipe ratio of the fastest frames; "
                "'load' is the 1-minute load average when the case started (the bench's own threads included).")
-    out.append(table(["scene", "thr", "persp reused", "persp fresh", "persp raster", "llvmpipe", "llvmpipe no readback",
-                      "persp/llvmpipe", "ratio of mins", "persp Mtri/s", "persp Mfrag/s", "load"], rows, md))
+    out.append(table(["scene", "thr", "persp plain", "persp out=", "plain / out=", "persp raster", "llvmpipe", "llvmpipe no readback",
+                      "plain / llvmpipe", "out= / llvmpipe", "plain / no readback", "ratio of mins", "persp Mtri/s",
+                      "persp Mfrag/s", "load"], rows, md))
 
     lo, hi = min(args.threads), max(args.threads)
     if lo != hi:

@@ -22,9 +22,9 @@ use crate::mesh::{Material, Mesh, Texture};
 
 pub(crate) fn load(path: &Path, bytes: &[u8], warnings: &mut Vec<String>) -> Result<Mesh> {
     let base = path.parent().unwrap_or(Path::new(""));
-    let file = gltf::Gltf::from_slice(bytes).map_err(|e| parse_error(path, e))?;
-    let doc = &file.document;
-    let buffers = buffers(path, base, doc, file.blob.clone())?;
+    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice(bytes).map_err(|e| parse_error(path, e))?;
+    let doc = &document;
+    let buffers = buffers(path, base, doc, blob)?;
     let scene =
         doc.default_scene().or_else(|| doc.scenes().next()).ok_or_else(|| IoError::parse(path, Location::File, "the file has no scene"))?;
     let mut ctx = Context { path, base, buffers: &buffers, warnings, parts: Vec::new(), images: HashMap::new() };
@@ -33,7 +33,17 @@ pub(crate) fn load(path: &Path, bytes: &[u8], warnings: &mut Vec<String>) -> Res
     // Depth-first in file order (a stack of reversed lists), so parts come out in a stable order.
     let mut stack: Vec<(gltf::Node, DMat4)> = scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
     stack.reverse();
+    // Nodes form disjoint trees (glTF 2.0, 3.5.3): a node reached twice has two parents or is its
+    // own ancestor, and following it would loop.
+    let mut reached = vec![false; doc.nodes().len()];
     while let Some((node, parent)) = stack.pop() {
+        if std::mem::replace(&mut reached[node.index()], true) {
+            return Err(IoError::parse(
+                path,
+                Location::File,
+                format!("nodes[{}] is reached twice from the scene (a node has one parent and is not its own ancestor)", node.index()),
+            ));
+        }
         let world = parent * DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
@@ -170,6 +180,20 @@ impl Context<'_> {
         let uvs = reader.read_tex_coords(0).map(|it| it.into_f32().collect());
         let colors = reader.read_colors(0).map(|it| it.into_rgba_f32().collect());
         let n = positions.len() as u32;
+        if let Some(accessor) = prim.indices()
+            && !matches!(accessor.data_type(), gltf::accessor::DataType::U8 | gltf::accessor::DataType::U16 | gltf::accessor::DataType::U32)
+        {
+            return Err(IoError::parse(
+                self.path,
+                Location::File,
+                format!(
+                    "{}: indices accessor {} holds {:?}; indices are unsigned integers",
+                    what(),
+                    accessor.index(),
+                    accessor.data_type()
+                ),
+            ));
+        }
         let indices: Vec<u32> = match reader.read_indices() {
             Some(it) => it.into_u32().collect(),
             None => (0..n).collect(),

@@ -1,9 +1,11 @@
 //! Mesh files into one [`Mesh`]: OBJ (+MTL), PLY, glTF 2.0 and STL, chosen by extension.
 //!
-//! Every loader reads the whole file into memory first, so a truncated file is an error at a
-//! known place rather than a short read, and declared counts are checked against the bytes that
-//! are really there before anything is allocated for them. A texture that cannot be read is a
-//! warning, not an error: the material keeps its diffuse color.
+//! Every loader reads the whole file into memory first (an allocation that is refused is an
+//! error, not an abort), so a truncated file is an error at a known place rather than a short
+//! read, and declared counts are checked against the bytes that are really there before anything
+//! is allocated for them. A texture that cannot be read is a warning, not an error: the material
+//! keeps its diffuse color. A panic inside a third-party parser (`tobj` and `gltf` assert on
+//! some malformed inputs) is caught and becomes an error naming the file.
 
 mod builder;
 mod gltf;
@@ -65,15 +67,43 @@ impl MeshFormat {
 pub fn load_mesh(path: impl AsRef<Path>) -> Result<Loaded> {
     let path = path.as_ref();
     let format = MeshFormat::from_path(path)?;
-    let bytes = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
+    let bytes = read_whole(path)?;
     let mut warnings = Vec::new();
-    let mesh = match format {
+    let mesh = guarded(path, || match format {
         MeshFormat::Obj => obj::load(path, &bytes, &mut warnings),
         MeshFormat::Ply => ply::load(path, &bytes, &mut warnings),
         MeshFormat::Gltf => gltf::load(path, &bytes, &mut warnings),
         MeshFormat::Stl => stl::load(path, &bytes, &mut warnings),
-    }?;
+    })?;
     Ok(Loaded { mesh, warnings })
+}
+
+/// The file's bytes, the buffer asked for fallibly (a file larger than the memory available is
+/// an error naming it, not an abort).
+fn read_whole(path: &Path) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let mut file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
+    let len = file.metadata().map_err(|e| IoError::io(path, e))?.len();
+    let mut bytes = Vec::new();
+    usize::try_from(len)
+        .ok()
+        .and_then(|n| bytes.try_reserve_exact(n).ok())
+        .ok_or_else(|| IoError::limit(path, format!("{len} bytes: more memory than this process can have to read it")))?;
+    file.read_to_end(&mut bytes).map_err(|e| IoError::io(path, e))?;
+    Ok(bytes)
+}
+
+/// Runs a loader, a panic inside it becoming an error naming the file (the third-party parsers
+/// assert on some malformed inputs, and a panic must not reach the caller).
+fn guarded(path: &Path, load: impl FnOnce() -> Result<Mesh>) -> Result<Mesh> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(load)).unwrap_or_else(|panic| {
+        let what = panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned());
+        Err(IoError::parse(
+            path,
+            Location::File,
+            format!("malformed file (its parser failed: {})", what.as_deref().unwrap_or("no message")),
+        ))
+    })
 }
 
 /// A core check failing on loaded data is the file's fault: say which file.

@@ -8,14 +8,13 @@ peak memory against the G-buffer's size.
 with the python of an environment persp is installed in. The two are timed alternately, round by
 round, so that a change in the machine's speed hits both; the table gives medians and the
 ratio of the medians. Memory is the peak resident size of a child process running one forward,
-then one step, beyond the forward's (``ru_maxrss``).
+and of one step, each beyond the resident size before it (Linux's ``VmHWM``, reset between).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import resource
 import statistics
 import subprocess
 import sys
@@ -59,15 +58,25 @@ def timed(fn) -> float:
     return (time.perf_counter() - start) * 1e3
 
 
+def status_kb(field: str) -> int:
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith(field + ":"))
+
+
 def memory_child(name: str, threads: int) -> None:
+    """Peak resident memory of a forward, and of a whole step, each beyond the resident size
+    before it (Linux: the peak is reset through /proc/self/clear_refs between the two)."""
     scene = scenes.build(name)
     attr = colors_of(scene)
     TOPOLOGY[name] = persp.Topology(scene.tri)
-    forward(scene, attr, threads)
-    after_forward = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    step(scene, attr, threads)
-    after_step = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    print((after_step - after_forward) / 1024.0)
+    peaks = []
+    for run in (forward, step):
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")
+        base = status_kb("VmRSS")
+        run(scene, attr, threads)
+        peaks.append((status_kb("VmHWM") - base) / 1024.0)
+    print(*peaks)
 
 
 def main() -> None:
@@ -81,8 +90,8 @@ def main() -> None:
         memory_child(args.memory_child[0], int(args.memory_child[1]))
         return
     load = os.getloadavg()[0]
-    print(f"| scene | threads | forward ms | forward + backward ms | ratio | extra peak MB | G-buffer MB | load {load:.1f} |")
-    print("|---|---|---|---|---|---|---|---|")
+    print(f"| scene | threads | forward ms | forward + backward ms | ratio | forward peak MB | step peak MB | G-buffer MB | load {load:.1f} |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name in scenes.select(args.scenes):
         scene = scenes.build(name)
         attr = colors_of(scene)
@@ -94,11 +103,12 @@ def main() -> None:
             for _ in range(args.rounds):
                 fwd.append(timed(lambda: forward(scene, attr, threads)))
                 both.append(timed(lambda: step(scene, attr, threads)))
-            extra = subprocess.run(
+            peaks = subprocess.run(
                 [sys.executable, __file__, "--memory-child", name, str(threads)], check=True, capture_output=True, text=True
-            ).stdout.strip()
+            ).stdout.split()
             f, b = statistics.median(fwd), statistics.median(both)
-            print(f"| {name} | {threads} | {f:.1f} | {b:.1f} | {b / f:.2f} | {float(extra):.0f} | {gbuffer_mb:.0f} | |", flush=True)
+            fwd_mb, step_mb = (float(x) for x in peaks)
+            print(f"| {name} | {threads} | {f:.1f} | {b:.1f} | {b / f:.2f} | {fwd_mb:.0f} | {step_mb:.0f} | {gbuffer_mb:.0f} | |", flush=True)
 
 
 if __name__ == "__main__":

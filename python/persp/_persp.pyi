@@ -18,6 +18,7 @@ __all__ = [
     "release_buffers",
     "rasterize",
     "interpolate",
+    "barycentric_derivatives",
     "rasterize_backward",
     "interpolate_backward",
     "rasterize_lines",
@@ -91,6 +92,10 @@ def interpolate(
     out: Optional[npt.NDArray[np.float32]],
     derivatives: bool,
 ) -> Any: ...
+
+def barycentric_derivatives(
+    frags: Fragments, threads: Optional[int]
+) -> Tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
 
 # --- gradients (wrapped by persp/gradients.py) ---
 

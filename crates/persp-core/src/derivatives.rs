@@ -176,13 +176,55 @@ pub fn interpolate_with_derivatives<I: VertexIndex>(
     // `interpolate` checks every argument; after it, `tri` and `tri_id` are known valid.
     let values = interpolate(frags, tri, attr, mode, exec)?;
     let tri = validate_indices("tri", "triangle", tri, attr.vertices())?;
-    let (width, c) = (frags.res.width(), attr.channels);
+    let c = attr.channels;
     let mut d_dx = vec![0.0f32; values.len()];
     let mut d_dy = vec![0.0f32; values.len()];
-    let pool = threads::pool(threads::thread_count(exec.threads)?)?;
+    for_each_covered(frags, mode, c, exec.threads, &mut d_dx, &mut d_dy, |t, g, dx, dy| {
+        let corners = tri[t as usize];
+        for ch in 0..c {
+            let a = corners.map(|v| attr.values[v as usize * c + ch] as f64);
+            (dx[ch], dy[ch]) = g.apply(a);
+        }
+    })?;
+    Ok(Interpolated { values, d_dx, d_dy })
+}
+
+/// The perspective-correct derivatives of every pixel's three weights (`bary`), each `(H, W, 3)`
+/// row-major: `d_dx` per +1 column, `d_dy` per +1 row (module doc), zero at empty pixels. The
+/// weights' own derivatives, for callers that need them without an attribute (nvdiffrast's
+/// `rast_db`), as [`interpolate_with_derivatives`] computes them (the same f64 values, rounded
+/// once).
+pub fn barycentric_derivatives(frags: FragmentsRef, threads: Option<usize>) -> Result<(Vec<f32>, Vec<f32>)> {
+    let count = frags.triangles.count();
+    if let Some(p) = frags.tri_id.iter().position(|&t| t >= 0 && t as usize >= count) {
+        return Err(frags.bad_tri_id(p));
+    }
+    let mut d_dx = vec![0.0f32; frags.res.pixels() * 3];
+    let mut d_dy = vec![0.0f32; frags.res.pixels() * 3];
+    for_each_covered(frags, InterpMode::Perspective, 3, threads, &mut d_dx, &mut d_dy, |_, g, dx, dy| {
+        for k in 0..3 {
+            (dx[k], dy[k]) = (g.dx[k] as f32, g.dy[k] as f32);
+        }
+    })?;
+    Ok((d_dx, d_dy))
+}
+
+/// Calls `f(t, g, dx, dy)` at every covered pixel (none for "flat"), with its triangle `t`, its
+/// weight derivatives `g` and its `c` values of `d_dx` and `d_dy`; rows in parallel, the planes
+/// computed once per run of pixels of one triangle. `tri_id` must name valid triangles.
+fn for_each_covered(
+    frags: FragmentsRef,
+    mode: InterpMode,
+    c: usize,
+    threads: Option<usize>,
+    d_dx: &mut [f32],
+    d_dy: &mut [f32],
+    f: impl Fn(u32, &WeightGradients, &mut [f32], &mut [f32]) + Sync,
+) -> Result<()> {
+    let width = frags.res.width();
+    let pool = threads::pool(threads::thread_count(threads)?)?;
     pool.install(|| {
         d_dx.par_chunks_mut(width * c).zip(d_dy.par_chunks_mut(width * c)).enumerate().for_each(|(row, (dx_row, dy_row))| {
-            // Runs of pixels share a triangle: its planes are computed once per run.
             let mut cached: Option<(i32, Option<WeightPlanes>)> = None;
             for col in 0..width {
                 let t = frags.tri_id[row * width + col];
@@ -194,13 +236,9 @@ pub fn interpolate_with_derivatives<I: VertexIndex>(
                 }
                 let planes = cached.and_then(|(_, planes)| planes);
                 let g = weight_gradients(frags.triangles, planes.as_ref(), t as u32, row, col, mode);
-                let corners = tri[t as usize];
-                for ch in 0..c {
-                    let a = corners.map(|v| attr.values[v as usize * c + ch] as f64);
-                    (dx_row[col * c + ch], dy_row[col * c + ch]) = g.apply(a);
-                }
+                f(t as u32, &g, &mut dx_row[col * c..][..c], &mut dy_row[col * c..][..c]);
             }
         });
     });
-    Ok(Interpolated { values, d_dx, d_dy })
+    Ok(())
 }

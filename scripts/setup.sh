@@ -6,7 +6,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 extras=""
-[ "${1:-}" = "--test" ] && extras="[test]"
+# The tests run persp.torch's too: torch comes with them (its Linux wheels pull the CUDA runtime
+# packages, a few GB the first time; pip's cache serves later runs).
+[ "${1:-}" = "--test" ] && extras="[test,torch]"
 
 if ! command -v cargo >/dev/null; then
   echo "setup: cargo not found; install Rust (https://rustup.rs) first" >&2

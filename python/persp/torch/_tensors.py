@@ -29,12 +29,18 @@ def array(t: Optional[torch.Tensor], name: str, dtype: Optional[torch.dtype] = N
         return None
     if not isinstance(t, torch.Tensor):
         raise TypeError(f"{name}: expected a torch.Tensor, got {type(t).__name__}")
-    if t.device.type != "cpu":
-        raise ValueError(f"{name}: is on {t.device}; persp runs on the CPU: pass {name}.cpu() (or drop the .cuda() call)")
+    on_cpu(**{name: t})
     t = t.detach()
     if dtype is not None and t.dtype != dtype:
         t = t.to(dtype)
     return t.contiguous().numpy()
+
+
+def on_cpu(**tensors: Any) -> None:
+    """Refuse non-CPU tensors by name, before any op is dispatched (module doc)."""
+    for name, t in tensors.items():
+        if isinstance(t, torch.Tensor) and t.device.type != "cpu":
+            raise ValueError(f"{name}: is on {t.device}; persp runs on the CPU: pass {name}.cpu() (or drop the .cuda() call)")
 
 
 def float_dtype(*tensors: Optional[torch.Tensor]) -> torch.dtype:

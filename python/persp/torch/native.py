@@ -29,7 +29,7 @@ import torch
 import persp
 
 from . import _ops
-from ._tensors import array, find, float_dtype, keep, tensor, threads
+from ._tensors import array, find, float_dtype, keep, on_cpu, tensor, threads
 from .nvdiffrast import _handle, _indices, _resolve
 
 __all__ = ["Fragments", "rasterize", "interpolate", "texture", "antialias"]
@@ -90,6 +90,7 @@ def rasterize(pos: Tensor, tri: Tensor, resolution: Sequence[int]) -> Fragments:
     """``persp.rasterize`` on tensors: pos (N, 4) float32 (float64 accepted: rasterized as
     float32, outputs and gradients float64), tri (M, 3) int32, resolution (H, W). ``bary``,
     ``depth`` and ``w`` are differentiable in ``pos`` (coverage is held fixed)."""
+    on_cpu(pos=pos, tri=tri)
     return Fragments(*_rast_op(pos, tri, [int(r) for r in resolution]))
 
 
@@ -123,6 +124,7 @@ def interpolate(attr: Tensor, frags: Fragments, tri: Tensor, mode: str = "perspe
     differentiable in ``attr`` and, through ``frags.bary``, in the rasterized positions."""
     if not isinstance(frags, Fragments):
         raise TypeError(f"frags: expected a persp.torch.native.Fragments, got {type(frags).__name__}")
+    on_cpu(attr=attr, tri=tri)
     return _interp_op(attr, frags.bary, tri, mode)
 
 
@@ -162,6 +164,7 @@ def texture(
     per call), uv (..., 2) with v down from the top row, ``uv_dx``/``uv_dy`` per pixel right and
     down (``persp.interpolate``'s convention). Differentiable in ``tex``, ``uv`` and (trilinear)
     the derivatives; see ``persp.texture_backward``."""
+    on_cpu(tex=tex, uv=uv, uv_dx=uv_dx, uv_dy=uv_dy)
     return _tex_op(tex, uv, uv_dx, uv_dy, filter, wrap)
 
 
@@ -200,4 +203,5 @@ def antialias(color: Tensor, frags: Fragments, pos: Tensor, tri: Tensor, topolog
         raise TypeError(f"frags: expected a persp.torch.native.Fragments, got {type(frags).__name__}")
     if topology is not None and not isinstance(topology, persp.Topology):
         raise TypeError(f"topology: expected a persp.Topology, got {type(topology).__name__}")
+    on_cpu(color=color, pos=pos, tri=tri)
     return _aa_op(color, frags.bary, pos, tri, _handle(topology))

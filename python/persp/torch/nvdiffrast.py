@@ -32,7 +32,7 @@ import persp
 from .. import _convert
 from .._persp import barycentric_derivatives
 from . import _batch, _ops
-from ._tensors import array, find, float_dtype, keep, tensor, threads
+from ._tensors import array, find, float_dtype, keep, on_cpu, tensor, threads
 
 __all__ = [
     "RasterizeCPUContext", "RasterizeCudaContext", "RasterizeGLContext",
@@ -194,6 +194,7 @@ def rasterize(
     """
     if not isinstance(glctx, RasterizeCPUContext):
         raise TypeError(f"glctx: expected a persp.torch.RasterizeCPUContext, got {type(glctx).__name__}")
+    on_cpu(pos=pos, tri=tri, ranges=ranges)
     rast, rast_db = _rasterize_op(pos, tri, [int(r) for r in resolution], ranges)
     return rast, (rast_db if grad_db else rast_db.detach())
 
@@ -312,6 +313,7 @@ def interpolate(
         bad = [c for c in diff if not 0 <= c < channels]
         if bad:
             raise ValueError(f"diff_attrs: channel {bad[0]} does not exist, attr has {channels}")
+    on_cpu(attr=attr, rast=rast, tri=tri, rast_db=rast_db)
     return _interp_op(attr, rast, tri, rast_db, diff)
 
 
@@ -468,6 +470,7 @@ def texture(
         raise ValueError("uv_da: filter_mode 'linear-mipmap-linear' needs the uv derivatives")
     if mip is not None and not isinstance(mip, TextureMipWrapper):
         raise TypeError(f"mip: expected what texture_construct_mip returned, got {type(mip).__name__}")
+    on_cpu(tex=tex, uv=uv, uv_da=uv_da)
     return _tex_op(tex, uv, uv_da, _FILTERS[filter_mode], _BOUNDARIES[boundary_mode], _handle(mip))
 
 
@@ -566,4 +569,5 @@ def antialias(
     """
     if topology_hash is not None and not isinstance(topology_hash, TopologyHashWrapper):
         raise TypeError(f"topology_hash: expected what antialias_construct_topology_hash returned, got {type(topology_hash).__name__}")
+    on_cpu(color=color, rast=rast, pos=pos, tri=tri)
     return _aa_op(color, rast, pos, tri, _handle(topology_hash), float(pos_gradient_boost))

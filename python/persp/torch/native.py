@@ -57,30 +57,43 @@ class _GBuffer(NamedTuple):
 
 
 def _rast_impl(pos: Tensor, tri: Tensor, resolution: Sequence[int]) -> Tuple[Tensor, Tensor, Tensor, Tensor]:
+    """(bary, depth, w, tri_id)."""
     pos_np, tri_np = array(pos, "pos"), _indices(tri)
     frags = persp.rasterize(pos_np, tri_np, tuple(resolution), threads=threads())
     gbuf = _GBuffer(frags, pos_np, tri_np)
     wide = pos.dtype == torch.float64
     bary = frags.bary.astype(np.float64) if wide else frags.bary
     planes = [tensor(p, pos.dtype) for p in (frags.depth, frags.w)]
-    return (torch.from_numpy(frags.tri_id), keep(bary, gbuf), *planes)
+    return (keep(bary, gbuf), *planes, torch.from_numpy(frags.tri_id))
 
 
 def _rast_fake(pos: Tensor, tri: Tensor, resolution: Sequence[int]) -> Tuple[Tensor, Tensor, Tensor, Tensor]:
     h, w = resolution
-    return pos.new_empty((h, w), dtype=torch.int32), pos.new_empty((h, w, 3)), pos.new_empty((h, w)), pos.new_empty((h, w))
+    return pos.new_empty((h, w, 3)), pos.new_empty((h, w)), pos.new_empty((h, w)), pos.new_empty((h, w), dtype=torch.int32)
+
+
+def _rast_bwd_impl(g_bary: Optional[Tensor], g_depth: Optional[Tensor], g_w: Optional[Tensor], pos: Tensor, bary: Tensor) -> Tensor:
+    gbuf = find(bary, "bary", "rasterize")
+    grads = [array(g, name, torch.float64) for g, name in ((g_bary, "grad_bary"), (g_depth, "grad_depth"), (g_w, "grad_w"))]
+    g_pos = persp.rasterize_backward(gbuf.frags, gbuf.pos.astype(np.float64), gbuf.tri, *grads, threads=threads())
+    return tensor(g_pos, pos.dtype)
+
+
+def _rast_bwd_fake(g_bary: Optional[Tensor], g_depth: Optional[Tensor], g_w: Optional[Tensor], pos: Tensor, bary: Tensor) -> Tensor:
+    return torch.empty_like(pos)
+
+
+_rast_bwd = _ops.kernel("rasterize_backward", _rast_bwd_impl, _rast_bwd_fake)
 
 
 def _rast_setup(ctx: Any, inputs: tuple, output: Any) -> None:
-    ctx.gbuf, ctx.dtype = find(output[1], "bary", "rasterize"), inputs[0].dtype
-    ctx.mark_non_differentiable(output[0])
+    ctx.save_for_backward(inputs[0], output[0])
+    ctx.mark_non_differentiable(output[3])
 
 
-def _rast_backward(ctx: Any, _tri_id: Any, g_bary: Optional[Tensor], g_depth: Optional[Tensor], g_w: Optional[Tensor]) -> tuple:
-    gbuf = ctx.gbuf
-    grads = [array(g, name, torch.float64) for g, name in ((g_bary, "grad_bary"), (g_depth, "grad_depth"), (g_w, "grad_w"))]
-    g_pos = persp.rasterize_backward(gbuf.frags, gbuf.pos.astype(np.float64), gbuf.tri, *grads, threads=threads())
-    return tensor(g_pos, ctx.dtype), None, None
+def _rast_backward(ctx: Any, g_bary: Optional[Tensor], g_depth: Optional[Tensor], g_w: Optional[Tensor], _tri_id: Any) -> tuple:
+    pos, bary = ctx.saved_tensors
+    return _rast_bwd(g_bary, g_depth, g_w, pos, bary), None, None
 
 
 _rast_op = _ops.define("rasterize", _rast_impl, _rast_fake, _rast_setup, _rast_backward)
@@ -91,7 +104,8 @@ def rasterize(pos: Tensor, tri: Tensor, resolution: Sequence[int]) -> Fragments:
     float32, outputs and gradients float64), tri (M, 3) int32, resolution (H, W). ``bary``,
     ``depth`` and ``w`` are differentiable in ``pos`` (coverage is held fixed)."""
     on_cpu(pos=pos, tri=tri)
-    return Fragments(*_rast_op(pos, tri, [int(r) for r in resolution]))
+    bary, depth, w, tri_id = _rast_op(pos, tri, [int(r) for r in resolution])  # int output last: opcheck sums outputs in order
+    return Fragments(tri_id, bary, depth, w)
 
 
 def _interp_impl(attr: Tensor, bary: Tensor, tri: Tensor, mode: str) -> Tensor:
@@ -105,15 +119,27 @@ def _interp_fake(attr: Tensor, bary: Tensor, tri: Tensor, mode: str) -> Tensor:
     return attr.new_empty(shape, dtype=float_dtype(attr, bary))
 
 
+def _interp_bwd_impl(grad: Tensor, attr: Tensor, bary: Tensor, mode: str) -> Tuple[Tensor, Tensor]:
+    gbuf = find(bary, "frags", "rasterize")
+    g = persp.interpolate_backward(array(grad, "grad", torch.float64), gbuf.frags, array(attr, "attr"), gbuf.tri, mode, threads=threads())
+    return tensor(g.grad_attr, attr.dtype), tensor(g.grad_bary, bary.dtype)
+
+
+def _interp_bwd_fake(grad: Tensor, attr: Tensor, bary: Tensor, mode: str) -> Tuple[Tensor, Tensor]:
+    return torch.empty_like(attr), torch.empty_like(bary)
+
+
+_interp_bwd = _ops.kernel("interpolate_backward", _interp_bwd_impl, _interp_bwd_fake)
+
+
 def _interp_setup(ctx: Any, inputs: tuple, output: Any) -> None:
     attr, bary, _, ctx.mode = inputs
-    ctx.gbuf, ctx.attr, ctx.bary_dtype = find(bary, "frags", "rasterize"), attr.detach(), bary.dtype
+    ctx.save_for_backward(attr, bary)
 
 
 def _interp_backward(ctx: Any, grad: Tensor) -> tuple:
-    gbuf = ctx.gbuf
-    g = persp.interpolate_backward(array(grad, "grad", torch.float64), gbuf.frags, array(ctx.attr, "attr"), gbuf.tri, ctx.mode, threads=threads())
-    return tensor(g.grad_attr, ctx.attr.dtype), tensor(g.grad_bary, ctx.bary_dtype), None, None
+    attr, bary = ctx.saved_tensors
+    return (*_interp_bwd(grad, attr, bary, ctx.mode), None, None)
 
 
 _interp_op = _ops.define("interpolate", _interp_impl, _interp_fake, _interp_setup, _interp_backward)
@@ -141,17 +167,36 @@ def _tex_fake(tex: Tensor, uv: Tensor, uv_dx: Optional[Tensor], uv_dy: Optional[
     return uv.new_empty(tuple(uv.shape[:-1]) + (channels,), dtype=float_dtype(tex, uv, uv_dx, uv_dy))
 
 
+def _tex_bwd_impl(
+    grad: Tensor, tex: Tensor, uv: Tensor, uv_dx: Optional[Tensor], uv_dy: Optional[Tensor], out: Tensor, filter: str, wrap: str
+) -> Tuple[Tensor, Tensor, Tensor, Tensor]:
+    texture_ = find(out, "out", "texture")
+    d = [array(t, name, torch.float64) for t, name in ((uv_dx, "uv_dx"), (uv_dy, "uv_dy"))]
+    g = persp.texture_backward(array(grad, "grad", torch.float64), texture_, array(uv, "uv", torch.float64), *d, filter, wrap, threads=threads())
+    zero = np.zeros(tuple(uv.shape))
+    grad_d = [tensor(zero if gd is None else gd, uv.dtype if t is None else t.dtype) for t, gd in ((uv_dx, g.grad_d_dx), (uv_dy, g.grad_d_dy))]
+    return tensor(g.grad_tex.reshape(tuple(tex.shape)), tex.dtype), tensor(g.grad_uv, uv.dtype), *grad_d
+
+
+def _tex_bwd_fake(
+    grad: Tensor, tex: Tensor, uv: Tensor, uv_dx: Optional[Tensor], uv_dy: Optional[Tensor], out: Tensor, filter: str, wrap: str
+) -> Tuple[Tensor, Tensor, Tensor, Tensor]:
+    d = [torch.empty_like(uv) if t is None else torch.empty_like(t) for t in (uv_dx, uv_dy)]
+    return torch.empty_like(tex), torch.empty_like(uv), *d
+
+
+_tex_bwd = _ops.kernel("texture_backward", _tex_bwd_impl, _tex_bwd_fake)
+
+
 def _tex_setup(ctx: Any, inputs: tuple, output: Any) -> None:
     tex, uv, uv_dx, uv_dy, ctx.filter, ctx.wrap = inputs
-    ctx.texture, ctx.tex_shape, ctx.tex_dtype = find(output, "out", "texture"), tuple(tex.shape), tex.dtype
-    ctx.uv, ctx.uv_dx, ctx.uv_dy = (None if t is None else t.detach() for t in (uv, uv_dx, uv_dy))
+    ctx.with_d = uv_dx is not None
+    ctx.save_for_backward(tex, uv, uv_dx, uv_dy, output)
 
 
 def _tex_backward(ctx: Any, grad: Tensor) -> tuple:
-    d = [array(t, name, torch.float64) for t, name in ((ctx.uv_dx, "uv_dx"), (ctx.uv_dy, "uv_dy"))]
-    g = persp.texture_backward(array(grad, "grad", torch.float64), ctx.texture, array(ctx.uv, "uv", torch.float64), *d, ctx.filter, ctx.wrap, threads=threads())
-    grad_d = [None if t is None else tensor(gd, t.dtype) for t, gd in ((ctx.uv_dx, g.grad_d_dx), (ctx.uv_dy, g.grad_d_dy))]
-    return tensor(g.grad_tex.reshape(ctx.tex_shape), ctx.tex_dtype), tensor(g.grad_uv, ctx.uv.dtype), *grad_d, None, None
+    g_tex, g_uv, g_dx, g_dy = _tex_bwd(grad, *ctx.saved_tensors, ctx.filter, ctx.wrap)
+    return g_tex, g_uv, (g_dx if ctx.with_d else None), (g_dy if ctx.with_d else None), None, None
 
 
 _tex_op = _ops.define("texture", _tex_impl, _tex_fake, _tex_setup, _tex_backward)
@@ -178,18 +223,29 @@ def _aa_fake(color: Tensor, bary: Tensor, pos: Tensor, tri: Tensor, topology: in
     return torch.empty_like(color)
 
 
+def _aa_bwd_impl(grad: Tensor, color: Tensor, bary: Tensor, pos: Tensor, topology: int) -> Tuple[Tensor, Tensor]:
+    gbuf = find(bary, "frags", "rasterize")
+    g_color, g_pos = persp.antialias_backward(
+        array(grad, "grad", torch.float64), array(color, "color"), gbuf.frags, array(pos, "pos"), gbuf.tri, _resolve(topology), threads=threads()
+    )
+    return tensor(g_color, color.dtype), tensor(g_pos, pos.dtype)
+
+
+def _aa_bwd_fake(grad: Tensor, color: Tensor, bary: Tensor, pos: Tensor, topology: int) -> Tuple[Tensor, Tensor]:
+    return torch.empty_like(color), torch.empty_like(pos)
+
+
+_aa_bwd = _ops.kernel("antialias_backward", _aa_bwd_impl, _aa_bwd_fake)
+
+
 def _aa_setup(ctx: Any, inputs: tuple, output: Any) -> None:
-    color, bary, pos, _, topology = inputs
-    ctx.gbuf, ctx.topology = find(bary, "frags", "rasterize"), _resolve(topology)
-    ctx.color, ctx.pos = color.detach(), pos.detach()
+    color, bary, pos, _, ctx.topology = inputs
+    ctx.save_for_backward(color, bary, pos)
 
 
 def _aa_backward(ctx: Any, grad: Tensor) -> tuple:
-    gbuf = ctx.gbuf
-    g_color, g_pos = persp.antialias_backward(
-        array(grad, "grad", torch.float64), array(ctx.color, "color"), gbuf.frags, array(ctx.pos, "pos"), gbuf.tri, ctx.topology, threads=threads()
-    )
-    return tensor(g_color, ctx.color.dtype), None, tensor(g_pos, ctx.pos.dtype), None, None
+    g_color, g_pos = _aa_bwd(grad, *ctx.saved_tensors, ctx.topology)
+    return g_color, None, g_pos, None, None
 
 
 _aa_op = _ops.define("antialias", _aa_impl, _aa_fake, _aa_setup, _aa_backward)

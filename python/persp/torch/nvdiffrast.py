@@ -80,10 +80,11 @@ def set_log_level(level: int) -> None:
 class _GBuffer:
     """A batch element's persp G-buffer and what it was rasterized from."""
 
-    __slots__ = ("frags", "element")
+    __slots__ = ("frags", "element", "topology")
 
     def __init__(self, frags: persp.Fragments, element: _batch.Element) -> None:
         self.frags, self.element = frags, element
+        self.topology: Optional[persp.Topology] = None  # built by antialias when it is not given
 
 
 def _flip(a: np.ndarray) -> np.ndarray:
@@ -130,14 +131,10 @@ def _rasterize_fake(pos: Tensor, tri: Tensor, resolution: Sequence[int], ranges:
     return pos.new_empty(shape), pos.new_empty(shape)
 
 
-def _rasterize_setup(ctx: Any, inputs: tuple, output: Any) -> None:
-    ctx.gbufs = find(output[0], "rast", "rasterize")
-    ctx.pos_shape, ctx.dtype = tuple(inputs[0].shape), inputs[0].dtype
-
-
-def _rasterize_backward(ctx: Any, grad_rast: Optional[Tensor], grad_db: Optional[Tensor]) -> tuple:
-    grad_pos = np.zeros(ctx.pos_shape, np.float64)
-    for gb in ctx.gbufs:
+def _rasterize_bwd_impl(grad_rast: Optional[Tensor], grad_db: Optional[Tensor], pos: Tensor, rast: Tensor) -> Tensor:
+    gbufs = find(rast, "rast", "rasterize")
+    grad_pos = np.zeros(tuple(pos.shape), np.float64)
+    for gb in gbufs:
         el = gb.element
         g_bary = g_depth = g_dx = g_dy = None
         if grad_rast is not None:
@@ -150,13 +147,28 @@ def _rasterize_backward(ctx: Any, grad_rast: Optional[Tensor], grad_db: Optional
             g_dx, g_dy = np.stack([d[..., 0], d[..., 2], zero], axis=-1), np.stack([-d[..., 1], -d[..., 3], zero], axis=-1)
         if g_bary is None and g_dx is None:
             continue
-        pos_el = el.pos.astype(np.float64)
-        g_pos = persp.rasterize_backward(gb.frags, pos_el, el.tri, g_bary, g_depth, None, g_dx, g_dy, threads=threads())
-        if len(ctx.pos_shape) == 3:
+        g_pos = persp.rasterize_backward(gb.frags, el.pos.astype(np.float64), el.tri, g_bary, g_depth, None, g_dx, g_dy, threads=threads())
+        if pos.ndim == 3:
             grad_pos[el.index] = g_pos
         else:
             grad_pos += g_pos
-    return tensor(grad_pos, ctx.dtype), None, None, None
+    return tensor(grad_pos, pos.dtype)
+
+
+def _rasterize_bwd_fake(grad_rast: Optional[Tensor], grad_db: Optional[Tensor], pos: Tensor, rast: Tensor) -> Tensor:
+    return torch.empty_like(pos)
+
+
+_rasterize_bwd = _ops.kernel("nv_rasterize_backward", _rasterize_bwd_impl, _rasterize_bwd_fake)
+
+
+def _rasterize_setup(ctx: Any, inputs: tuple, output: Any) -> None:
+    ctx.save_for_backward(inputs[0], output[0])
+
+
+def _rasterize_backward(ctx: Any, grad_rast: Optional[Tensor], grad_db: Optional[Tensor]) -> tuple:
+    pos, rast = ctx.saved_tensors
+    return _rasterize_bwd(grad_rast, grad_db, pos, rast), None, None, None
 
 
 _rasterize_op = _ops.define("nv_rasterize", _rasterize_impl, _rasterize_fake, _rasterize_setup, _rasterize_backward)
@@ -235,16 +247,12 @@ def _interp_fake(attr: Tensor, rast: Tensor, tri: Tensor, rast_db: Optional[Tens
     return attr.new_empty((batch, height, width, attr.shape[-1]), dtype=dtype), attr.new_empty((batch, height, width, 2 * len(diff)), dtype=dtype)
 
 
-def _interp_setup(ctx: Any, inputs: tuple, output: Any) -> None:
-    attr, rast, _, rast_db, diff = inputs
-    ctx.gbufs, ctx.attr, ctx.diff = find(rast, "rast", "rasterize"), attr.detach(), list(diff)
-    ctx.rast_dtype, ctx.with_db = rast.dtype, rast_db is not None
-
-
-def _interp_backward(ctx: Any, grad_out: Optional[Tensor], grad_da: Optional[Tensor]) -> tuple:
-    gbufs, diff = ctx.gbufs, ctx.diff
-    attr_np = _attr(ctx.attr, len(gbufs))
-    shape = (len(gbufs),) + tuple(gbufs[0].frags.resolution)
+def _interp_bwd_impl(
+    grad_out: Optional[Tensor], grad_da: Optional[Tensor], attr: Tensor, rast: Tensor, diff: Sequence[int]
+) -> Tuple[Tensor, Tensor, Tensor]:
+    gbufs = find(rast, "rast", "rasterize")
+    attr_np = _attr(attr, len(gbufs))
+    shape = tuple(rast.shape[:3])
     grad_rast, grad_db = np.zeros(shape + (4,)), np.zeros(shape + (4,))
     grad_attr = []
     for gb, a in zip(gbufs, attr_np):
@@ -265,10 +273,30 @@ def _interp_backward(ctx: Any, grad_out: Optional[Tensor], grad_da: Optional[Ten
         if g.grad_dbary_dx is not None:
             dx, dy = g.grad_dbary_dx, g.grad_dbary_dy
             grad_db[b, ::-1] = np.stack([dx[..., 0] - dx[..., 2], dy[..., 2] - dy[..., 0], dx[..., 1] - dx[..., 2], dy[..., 2] - dy[..., 1]], -1)
-    a_shape = tuple(ctx.attr.shape)
+    a_shape = tuple(attr.shape)
     g_attr = _batch.sum_shared(grad_attr, a_shape if len(a_shape) == 3 else (1,) + a_shape).reshape(a_shape)
-    g_db = tensor(grad_db, ctx.rast_dtype) if ctx.with_db else None
-    return tensor(g_attr, ctx.attr.dtype), tensor(grad_rast, ctx.rast_dtype), None, g_db, None
+    return tensor(g_attr, attr.dtype), tensor(grad_rast, rast.dtype), tensor(grad_db, rast.dtype)
+
+
+def _interp_bwd_fake(
+    grad_out: Optional[Tensor], grad_da: Optional[Tensor], attr: Tensor, rast: Tensor, diff: Sequence[int]
+) -> Tuple[Tensor, Tensor, Tensor]:
+    return torch.empty_like(attr), torch.empty_like(rast), torch.empty_like(rast)
+
+
+_interp_bwd = _ops.kernel("nv_interpolate_backward", _interp_bwd_impl, _interp_bwd_fake)
+
+
+def _interp_setup(ctx: Any, inputs: tuple, output: Any) -> None:
+    attr, rast, _, rast_db, diff = inputs
+    ctx.save_for_backward(attr, rast)
+    ctx.diff, ctx.with_db = list(diff), rast_db is not None
+
+
+def _interp_backward(ctx: Any, grad_out: Optional[Tensor], grad_da: Optional[Tensor]) -> tuple:
+    attr, rast = ctx.saved_tensors
+    g_attr, g_rast, g_db = _interp_bwd(grad_out, grad_da, attr, rast, ctx.diff)
+    return g_attr, g_rast, None, (g_db if ctx.with_db else None), None
 
 
 _interp_op = _ops.define("nv_interpolate", _interp_impl, _interp_fake, _interp_setup, _interp_backward)
@@ -399,27 +427,40 @@ def _tex_fake(tex: Tensor, uv: Tensor, uv_da: Optional[Tensor], filter: str, wra
     return uv.new_empty(tuple(uv.shape[:3]) + (tex.shape[-1],), dtype=float_dtype(tex, uv, uv_da))
 
 
+def _tex_bwd_impl(grad_out: Tensor, tex: Tensor, uv: Tensor, uv_da: Optional[Tensor], out: Tensor, filter: str, wrap: str) -> Tuple[Tensor, Tensor, Tensor]:
+    textures = find(out, "out", "texture")
+    uv_np, da_np = array(uv, "uv", torch.float64), array(uv_da, "uv_da")
+    g_np = array(grad_out, "grad_out", torch.float64)
+    g_tex, g_uv, g_da = [], np.zeros(uv_np.shape), np.zeros(uv_np.shape[:3] + (4,))
+    for b, t in enumerate(textures):
+        d_dx, d_dy = _uv_derivatives(None if da_np is None else da_np[b])
+        g = persp.texture_backward(g_np[b], t, uv_np[b], d_dx, d_dy, filter, wrap, threads=threads())
+        g_tex.append(g.grad_tex)
+        g_uv[b] = g.grad_uv
+        if da_np is not None:
+            g_da[b, ..., 0::2], g_da[b, ..., 1::2] = g.grad_d_dx, -g.grad_d_dy
+    grad_tex = tensor(_batch.sum_shared(g_tex, tuple(tex.shape)), tex.dtype)
+    return grad_tex, tensor(g_uv, uv.dtype), tensor(g_da, uv.dtype if uv_da is None else uv_da.dtype)
+
+
+def _tex_bwd_fake(grad_out: Tensor, tex: Tensor, uv: Tensor, uv_da: Optional[Tensor], out: Tensor, filter: str, wrap: str) -> Tuple[Tensor, Tensor, Tensor]:
+    da_dtype = uv.dtype if uv_da is None else uv_da.dtype
+    return torch.empty_like(tex), torch.empty_like(uv), uv.new_empty(tuple(uv.shape[:3]) + (4,), dtype=da_dtype)
+
+
+_tex_bwd = _ops.kernel("nv_texture_backward", _tex_bwd_impl, _tex_bwd_fake)
+
+
 def _tex_setup(ctx: Any, inputs: tuple, output: Any) -> None:
     tex, uv, uv_da, ctx.filter, ctx.wrap, _ = inputs
-    ctx.textures = find(output, "out", "texture")
-    ctx.tex_shape, ctx.tex_dtype = tuple(tex.shape), tex.dtype
-    ctx.uv, ctx.uv_da = uv.detach(), None if uv_da is None else uv_da.detach()
+    ctx.with_da = uv_da is not None
+    ctx.save_for_backward(tex, uv, uv_da, output)
 
 
 def _tex_backward(ctx: Any, grad_out: Tensor) -> tuple:
-    uv_np, da_np = array(ctx.uv, "uv"), array(ctx.uv_da, "uv_da")
-    g_np = array(grad_out, "grad_out", torch.float64)
-    g_tex, g_uv, g_da = [], np.zeros(uv_np.shape), None if da_np is None else np.zeros(da_np.shape)
-    for b, t in enumerate(ctx.textures):
-        d_dx, d_dy = _uv_derivatives(None if da_np is None else da_np[b])
-        g = persp.texture_backward(g_np[b], t, uv_np[b].astype(np.float64), d_dx, d_dy, ctx.filter, ctx.wrap, threads=threads())
-        g_tex.append(g.grad_tex)
-        g_uv[b] = g.grad_uv
-        if g_da is not None:
-            g_da[b, ..., 0::2], g_da[b, ..., 1::2] = g.grad_d_dx, -g.grad_d_dy
-    grad_tex = tensor(_batch.sum_shared(g_tex, ctx.tex_shape), ctx.tex_dtype)
-    grad_da = None if g_da is None else tensor(g_da, ctx.uv_da.dtype)
-    return grad_tex, tensor(g_uv, ctx.uv.dtype), grad_da, None, None, None
+    tex, uv, uv_da, out = ctx.saved_tensors
+    g_tex, g_uv, g_da = _tex_bwd(grad_out, tex, uv, uv_da, out, ctx.filter, ctx.wrap)
+    return g_tex, g_uv, (g_da if ctx.with_da else None), None, None, None
 
 
 _tex_op = _ops.define("nv_texture", _tex_impl, _tex_fake, _tex_setup, _tex_backward)
@@ -493,16 +534,18 @@ def antialias_construct_topology_hash(tri: Tensor) -> TopologyHashWrapper:
 
 def _topologies(gbufs: list, wrapper: Optional[TopologyHashWrapper]) -> list:
     """One ``persp.Topology`` per element: the given one where it is of the element's triangles
-    (instanced mode), else built for them (range mode: each image has its own triangles)."""
+    (instanced mode), else one built for them once per G-buffer (range mode: each image has its
+    own triangles), kept for the backward pass and later calls."""
     out = []
-    built: dict = {}
     for gb in gbufs:
-        el = gb.element
-        key = (el.first, len(el.tri))
-        if key not in built:
-            given = wrapper is not None and wrapper.tri.shape == el.tri.shape and np.array_equal(wrapper.tri, el.tri)
-            built[key] = wrapper.topology if given else persp.Topology(el.tri)
-        out.append(built[key])
+        tri = gb.element.tri
+        if wrapper is not None and wrapper.tri.shape == tri.shape and np.array_equal(wrapper.tri, tri):
+            out.append(wrapper.topology)
+            continue
+        if gb.topology is None:
+            shared = gb.element.first == 0 and len(tri) == len(gbufs[0].element.tri)
+            gb.topology = gbufs[0].topology if shared and gbufs[0].topology is not None else persp.Topology(tri)
+        out.append(gb.topology)
     return out
 
 
@@ -524,18 +567,12 @@ def _aa_fake(color: Tensor, rast: Tensor, pos: Tensor, tri: Tensor, topology: in
     return torch.empty_like(color)
 
 
-def _aa_setup(ctx: Any, inputs: tuple, output: Any) -> None:
-    color, rast, pos, _, topology, ctx.boost = inputs
-    ctx.gbufs = find(rast, "rast", "rasterize")
-    ctx.topologies = _topologies(ctx.gbufs, _resolve(topology))
-    ctx.color, ctx.pos = color.detach(), pos.detach()
-
-
-def _aa_backward(ctx: Any, grad_out: Tensor) -> tuple:
-    color_np, pos_np = array(ctx.color, "color"), array(ctx.pos, "pos")
+def _aa_bwd_impl(grad_out: Tensor, color: Tensor, rast: Tensor, pos: Tensor, topology: int, boost: float) -> Tuple[Tensor, Tensor]:
+    gbufs = find(rast, "rast", "rasterize")
+    color_np, pos_np = array(color, "color"), array(pos, "pos")
     g_np = array(grad_out, "grad_out", torch.float64)
     g_color, g_pos = np.empty(color_np.shape), np.zeros(pos_np.shape)
-    for gb, topo in zip(ctx.gbufs, ctx.topologies):
+    for gb, topo in zip(gbufs, _topologies(gbufs, _resolve(topology))):
         b = gb.element.index
         p = pos_np[b] if pos_np.ndim == 3 else pos_np
         gc, gp = persp.antialias_backward(_flip(g_np[b]), _flip(color_np[b]), gb.frags, p, gb.element.tri, topo, threads=threads())
@@ -544,7 +581,25 @@ def _aa_backward(ctx: Any, grad_out: Tensor) -> tuple:
             g_pos[b] = gp
         else:
             g_pos += gp
-    return tensor(g_color, ctx.color.dtype), None, tensor(g_pos * ctx.boost, ctx.pos.dtype), None, None, None
+    return tensor(g_color, color.dtype), tensor(g_pos * boost, pos.dtype)
+
+
+def _aa_bwd_fake(grad_out: Tensor, color: Tensor, rast: Tensor, pos: Tensor, topology: int, boost: float) -> Tuple[Tensor, Tensor]:
+    return torch.empty_like(color), torch.empty_like(pos)
+
+
+_aa_bwd = _ops.kernel("nv_antialias_backward", _aa_bwd_impl, _aa_bwd_fake)
+
+
+def _aa_setup(ctx: Any, inputs: tuple, output: Any) -> None:
+    color, rast, pos, _, ctx.topology, ctx.boost = inputs
+    ctx.save_for_backward(color, rast, pos)
+
+
+def _aa_backward(ctx: Any, grad_out: Tensor) -> tuple:
+    color, rast, pos = ctx.saved_tensors
+    g_color, g_pos = _aa_bwd(grad_out, color, rast, pos, ctx.topology, ctx.boost)
+    return g_color, None, g_pos, None, None, None
 
 
 _aa_op = _ops.define("nv_antialias", _aa_impl, _aa_fake, _aa_setup, _aa_backward)

@@ -49,6 +49,11 @@ def float_dtype(*tensors: Optional[torch.Tensor]) -> torch.dtype:
     return torch.float64 if wide else torch.float32
 
 
+def np_dtype(t: torch.Tensor) -> type:
+    """The numpy float type matching ``t``'s (float64 stays float64, else float32)."""
+    return np.float64 if t.dtype == torch.float64 else np.float32
+
+
 def tensor(arr: np.ndarray, dtype: torch.dtype = torch.float32) -> torch.Tensor:
     """``arr`` as a tensor of ``dtype``, sharing its memory when it already has that dtype."""
     t = torch.from_numpy(np.ascontiguousarray(arr))
@@ -64,9 +69,9 @@ def keep(arr: np.ndarray, value: Any) -> torch.Tensor:
     """``arr`` as a tensor (no copy), with ``value`` kept for :func:`find` while ``arr`` lives."""
     key = arr.__array_interface__["data"][0]
 
-    def forget(ref: "weakref.ref[np.ndarray]", key: int = key) -> None:
-        if key in _KEPT and _KEPT[key][0] is ref:
-            del _KEPT[key]
+    def forget(ref: "weakref.ref[np.ndarray]", key: int = key, kept: dict = _KEPT) -> None:  # kept: still bound at exit
+        if key in kept and kept[key][0] is ref:
+            del kept[key]
 
     _KEPT[key] = (weakref.ref(arr, forget), value)
     return torch.from_numpy(arr)

@@ -74,8 +74,8 @@ def _rast_fake(pos: Tensor, tri: Tensor, resolution: Sequence[int]) -> Tuple[Ten
 
 def _rast_bwd_impl(g_bary: Optional[Tensor], g_depth: Optional[Tensor], g_w: Optional[Tensor], pos: Tensor, bary: Tensor) -> Tensor:
     gbuf = find(bary, "bary", "rasterize")
-    grads = [array(g, name, torch.float64) for g, name in ((g_bary, "grad_bary"), (g_depth, "grad_depth"), (g_w, "grad_w"))]
-    g_pos = persp.rasterize_backward(gbuf.frags, gbuf.pos.astype(np.float64), gbuf.tri, *grads, threads=threads())
+    grads = [array(g, name) for g, name in ((g_bary, "grad_bary"), (g_depth, "grad_depth"), (g_w, "grad_w"))]
+    g_pos = persp.rasterize_backward(gbuf.frags, gbuf.pos, gbuf.tri, *grads, threads=threads())
     return tensor(g_pos, pos.dtype)
 
 
@@ -121,7 +121,7 @@ def _interp_fake(attr: Tensor, bary: Tensor, tri: Tensor, mode: str) -> Tensor:
 
 def _interp_bwd_impl(grad: Tensor, attr: Tensor, bary: Tensor, mode: str) -> Tuple[Tensor, Tensor]:
     gbuf = find(bary, "frags", "rasterize")
-    g = persp.interpolate_backward(array(grad, "grad", torch.float64), gbuf.frags, array(attr, "attr"), gbuf.tri, mode, threads=threads())
+    g = persp.interpolate_backward(array(grad, "grad"), gbuf.frags, array(attr, "attr"), gbuf.tri, mode, threads=threads())
     return tensor(g.grad_attr, attr.dtype), tensor(g.grad_bary, bary.dtype)
 
 
@@ -171,8 +171,8 @@ def _tex_bwd_impl(
     grad: Tensor, tex: Tensor, uv: Tensor, uv_dx: Optional[Tensor], uv_dy: Optional[Tensor], out: Tensor, filter: str, wrap: str
 ) -> Tuple[Tensor, Tensor, Tensor, Tensor]:
     texture_ = find(out, "out", "texture")
-    d = [array(t, name, torch.float64) for t, name in ((uv_dx, "uv_dx"), (uv_dy, "uv_dy"))]
-    g = persp.texture_backward(array(grad, "grad", torch.float64), texture_, array(uv, "uv", torch.float64), *d, filter, wrap, threads=threads())
+    d = [array(t, name) for t, name in ((uv_dx, "uv_dx"), (uv_dy, "uv_dy"))]
+    g = persp.texture_backward(array(grad, "grad"), texture_, array(uv, "uv"), *d, filter, wrap, threads=threads())
     zero = np.zeros(tuple(uv.shape))
     grad_d = [tensor(zero if gd is None else gd, uv.dtype if t is None else t.dtype) for t, gd in ((uv_dx, g.grad_d_dx), (uv_dy, g.grad_d_dy))]
     return tensor(g.grad_tex.reshape(tuple(tex.shape)), tex.dtype), tensor(g.grad_uv, uv.dtype), *grad_d
@@ -226,7 +226,7 @@ def _aa_fake(color: Tensor, bary: Tensor, pos: Tensor, tri: Tensor, topology: in
 def _aa_bwd_impl(grad: Tensor, color: Tensor, bary: Tensor, pos: Tensor, topology: int) -> Tuple[Tensor, Tensor]:
     gbuf = find(bary, "frags", "rasterize")
     g_color, g_pos = persp.antialias_backward(
-        array(grad, "grad", torch.float64), array(color, "color"), gbuf.frags, array(pos, "pos"), gbuf.tri, _resolve(topology), threads=threads()
+        array(grad, "grad"), array(color, "color"), gbuf.frags, array(pos, "pos"), gbuf.tri, _resolve(topology), threads=threads()
     )
     return tensor(g_color, color.dtype), tensor(g_pos, pos.dtype)
 

@@ -32,7 +32,7 @@ import persp
 from .. import _convert
 from .._persp import barycentric_derivatives
 from . import _batch, _ops
-from ._tensors import array, find, float_dtype, keep, on_cpu, tensor, threads
+from ._tensors import array, find, float_dtype, keep, np_dtype, on_cpu, tensor, threads
 
 __all__ = [
     "RasterizeCPUContext", "RasterizeCudaContext", "RasterizeGLContext",
@@ -116,11 +116,14 @@ def _rasterize_impl(pos: Tensor, tri: Tensor, resolution: Sequence[int], ranges:
         frags = persp.rasterize(el.pos, el.tri, (height, width), threads=threads())
         covered = frags.tri_id >= 0
         out, db = rast[el.index, ::-1], rast_db[el.index, ::-1]  # views, rows top-down
-        out[..., 0:2] = frags.bary[..., 0:2]
-        out[..., 2] = np.where(covered, frags.depth, 0)
-        out[..., 3] = np.where(covered, frags.tri_id + 1 + el.first, 0)
+        out[..., 0:2] = frags.bary[..., 0:2]  # 0 where empty
+        np.copyto(out[..., 2], frags.depth, where=covered)
+        out[..., 3] = frags.tri_id + 1  # 0 where empty
+        if el.first:
+            out[..., 3] += np.where(covered, el.first, 0)
         d_dx, d_dy = barycentric_derivatives(frags, threads())
-        db[...] = np.stack([d_dx[..., 0], -d_dy[..., 0], d_dx[..., 1], -d_dy[..., 1]], axis=-1)
+        db[..., 0::2] = d_dx[..., 0:2]
+        np.negative(d_dy[..., 0:2], out=db[..., 1::2])
         gbufs.append(_GBuffer(frags, el))
     return keep(rast, gbufs), torch.from_numpy(rast_db)
 
@@ -133,21 +136,22 @@ def _rasterize_fake(pos: Tensor, tri: Tensor, resolution: Sequence[int], ranges:
 
 def _rasterize_bwd_impl(grad_rast: Optional[Tensor], grad_db: Optional[Tensor], pos: Tensor, rast: Tensor) -> Tensor:
     gbufs = find(rast, "rast", "rasterize")
-    grad_pos = np.zeros(tuple(pos.shape), np.float64)
+    grad_pos = np.zeros(tuple(pos.shape), np_dtype(pos))
     for gb in gbufs:
         el = gb.element
         g_bary = g_depth = g_dx = g_dy = None
         if grad_rast is not None:
-            g = _flip(array(grad_rast[el.index], "grad_rast", torch.float64))
-            zero = np.zeros_like(g[..., 0])
-            g_bary, g_depth = np.stack([g[..., 0], g[..., 1], zero], axis=-1), np.ascontiguousarray(g[..., 2])
+            g = array(grad_rast[el.index], "grad_rast")[::-1]  # rows top-down
+            g_bary, g_depth = np.zeros(g.shape[:2] + (3,), g.dtype), np.ascontiguousarray(g[..., 2])
+            g_bary[..., :2] = g[..., :2]
         if grad_db is not None:
-            d = _flip(array(grad_db[el.index], "grad_db", torch.float64))
-            zero = np.zeros_like(d[..., 0])
-            g_dx, g_dy = np.stack([d[..., 0], d[..., 2], zero], axis=-1), np.stack([-d[..., 1], -d[..., 3], zero], axis=-1)
+            d = array(grad_db[el.index], "grad_db")[::-1]
+            g_dx, g_dy = np.zeros(d.shape[:2] + (3,), d.dtype), np.zeros(d.shape[:2] + (3,), d.dtype)
+            g_dx[..., :2] = d[..., 0::2]
+            np.negative(d[..., 1::2], out=g_dy[..., :2])
         if g_bary is None and g_dx is None:
             continue
-        g_pos = persp.rasterize_backward(gb.frags, el.pos.astype(np.float64), el.tri, g_bary, g_depth, None, g_dx, g_dy, threads=threads())
+        g_pos = persp.rasterize_backward(gb.frags, el.pos, el.tri, g_bary, g_depth, None, g_dx, g_dy, threads=threads())
         if pos.ndim == 3:
             grad_pos[el.index] = g_pos
         else:
@@ -253,20 +257,20 @@ def _interp_bwd_impl(
     gbufs = find(rast, "rast", "rasterize")
     attr_np = _attr(attr, len(gbufs))
     shape = tuple(rast.shape[:3])
-    grad_rast, grad_db = np.zeros(shape + (4,)), np.zeros(shape + (4,))
+    grad_rast, grad_db = np.zeros(shape + (4,), np_dtype(rast)), np.zeros(shape + (4,), np_dtype(rast))
     grad_attr = []
     for gb, a in zip(gbufs, attr_np):
         b = gb.element.index
-        g_out = np.zeros(shape[1:] + (a.shape[-1],)) if grad_out is None else _flip(array(grad_out[b], "grad_out", torch.float64))
+        g_out = np.zeros(shape[1:] + (a.shape[-1],), a.dtype) if grad_out is None else _flip(array(grad_out[b], "grad_out"))
         g_dx = g_dy = None
         if diff and grad_da is not None:
-            d = _flip(array(grad_da[b], "grad_da", torch.float64))
+            d = _flip(array(grad_da[b], "grad_da"))
             g_dx, g_dy = np.zeros_like(g_out), np.zeros_like(g_out)
             for i, ch in enumerate(diff):  # a channel listed twice in diff_attrs sums
                 g_dx[..., ch] += d[..., 2 * i]
                 g_dy[..., ch] -= d[..., 2 * i + 1]  # per row down = -(per Y up)
         g = persp.interpolate_backward(g_out, gb.frags, a, gb.element.tri, grad_d_dx=g_dx, grad_d_dy=g_dy, threads=threads())
-        grad_attr.append(g.grad_attr.astype(np.float64))
+        grad_attr.append(g.grad_attr)
         # u, v are b0, b1 with b2 = 1 - u - v; per Y up = -(per row down).
         gb0, gb1, gb2 = (g.grad_bary[..., k] for k in range(3))
         grad_rast[b, ::-1, :, 0], grad_rast[b, ::-1, :, 1] = gb0 - gb2, gb1 - gb2
@@ -429,9 +433,8 @@ def _tex_fake(tex: Tensor, uv: Tensor, uv_da: Optional[Tensor], filter: str, wra
 
 def _tex_bwd_impl(grad_out: Tensor, tex: Tensor, uv: Tensor, uv_da: Optional[Tensor], out: Tensor, filter: str, wrap: str) -> Tuple[Tensor, Tensor, Tensor]:
     textures = find(out, "out", "texture")
-    uv_np, da_np = array(uv, "uv", torch.float64), array(uv_da, "uv_da")
-    g_np = array(grad_out, "grad_out", torch.float64)
-    g_tex, g_uv, g_da = [], np.zeros(uv_np.shape), np.zeros(uv_np.shape[:3] + (4,))
+    uv_np, da_np, g_np = array(uv, "uv"), array(uv_da, "uv_da"), array(grad_out, "grad_out")
+    g_tex, g_uv, g_da = [], np.zeros(uv_np.shape, uv_np.dtype), np.zeros(uv_np.shape[:3] + (4,), uv_np.dtype)
     for b, t in enumerate(textures):
         d_dx, d_dy = _uv_derivatives(None if da_np is None else da_np[b])
         g = persp.texture_backward(g_np[b], t, uv_np[b], d_dx, d_dy, filter, wrap, threads=threads())
@@ -570,8 +573,8 @@ def _aa_fake(color: Tensor, rast: Tensor, pos: Tensor, tri: Tensor, topology: in
 def _aa_bwd_impl(grad_out: Tensor, color: Tensor, rast: Tensor, pos: Tensor, topology: int, boost: float) -> Tuple[Tensor, Tensor]:
     gbufs = find(rast, "rast", "rasterize")
     color_np, pos_np = array(color, "color"), array(pos, "pos")
-    g_np = array(grad_out, "grad_out", torch.float64)
-    g_color, g_pos = np.empty(color_np.shape), np.zeros(pos_np.shape)
+    g_np = array(grad_out, "grad_out")
+    g_color, g_pos = np.empty(color_np.shape, np.result_type(color_np, g_np)), np.zeros(pos_np.shape, pos_np.dtype)
     for gb, topo in zip(gbufs, _topologies(gbufs, _resolve(topology))):
         b = gb.element.index
         p = pos_np[b] if pos_np.ndim == 3 else pos_np

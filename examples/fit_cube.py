@@ -9,7 +9,8 @@ and at the end the image error on fixed views.
     python examples/fit_cube.py --resolution 256 --iterations 2000
     python examples/fit_cube.py --quick            # the form the tests run
 
-Options: --save-plot / --save-images write the convergence plot and a before/after image.
+Options: --save-plot / --save-images write the convergence plot and a before | after | target
+image (docs/img/fit_cube_*.png were made with --resolution 256 --iterations 600).
 """
 
 from __future__ import annotations
@@ -57,7 +58,7 @@ def render(glctx, mvp, pos, color, tri, resolution):
     return dr.antialias(out, rast, clip[None], tri)
 
 
-def fit(resolution: int = 16, iterations: int = 300, seed: int = 0, lr: float = 1e-2, log_every: int = 50, verbose: bool = True) -> dict:
+def fit(resolution: int = 16, iterations: int = 300, seed: int = 0, lr: float = 2e-2, log_every: int = 50, verbose: bool = True) -> dict:
     """Fit from a perturbed cube; returns the loss per iteration, the vertex error and the image
     error (RMS over 8 fixed views) before and after."""
     rng = np.random.default_rng(seed)
@@ -66,6 +67,7 @@ def fit(resolution: int = 16, iterations: int = 300, seed: int = 0, lr: float = 
     pos_true, col_true = torch.from_numpy(CUBE_POS), torch.from_numpy(rng.random((8, 3)).astype(np.float32))
     pos = (pos_true + torch.from_numpy(rng.uniform(-0.25, 0.25, (8, 3)).astype(np.float32))).requires_grad_()
     col = torch.from_numpy(rng.random((8, 3)).astype(np.float32)).requires_grad_()
+    start_pos, start_col = pos.detach().clone(), col.detach().clone()
     views = [clip_matrix(random_rotation(np.random.default_rng(1000 + k)), resolution) for k in range(8)]
 
     def image_error() -> float:
@@ -75,6 +77,7 @@ def fit(resolution: int = 16, iterations: int = 300, seed: int = 0, lr: float = 
 
     before = image_error()
     optimizer = torch.optim.Adam([pos, col], lr=lr)
+    decay = torch.optim.lr_scheduler.LambdaLR(optimizer, lambda i: 0.1 ** (i / iterations))  # to lr / 10 at the end
     losses = []
     start = time.perf_counter()
     for it in range(iterations):
@@ -85,6 +88,7 @@ def fit(resolution: int = 16, iterations: int = 300, seed: int = 0, lr: float = 
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()
+        decay.step()
         losses.append(loss.item())
         if verbose and (it % log_every == 0 or it == iterations - 1):
             err = float((pos.detach() - pos_true).norm(dim=1).max())
@@ -94,6 +98,9 @@ def fit(resolution: int = 16, iterations: int = 300, seed: int = 0, lr: float = 
         losses=losses, image_error_before=before, image_error=image_error(), vertex_error=float((pos.detach() - pos_true).norm(dim=1).max()),
         seconds=seconds, pos=pos.detach(), col=col.detach(),
     )
+    with torch.no_grad():  # before | after | target, from the first fixed view, rows top-down
+        shots = [render(glctx, views[0], p, c, tri, resolution)[0].flip(0) for p, c in ((start_pos, start_col), (pos, col), (pos_true, col_true))]
+    result["before_after_target"] = torch.cat(shots, 1).clamp(0, 1).numpy()
     if verbose:
         print(
             f"{resolution}x{resolution}, {iterations} iterations in {seconds:.1f} s: image RMS error {before:.4f} -> {result['image_error']:.4f}, "
@@ -109,10 +116,13 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true", help="16x16, 300 iterations (the test's form)")
     parser.add_argument("--save-plot", help="write the loss curve to this PNG (needs matplotlib)")
+    parser.add_argument("--save-images", help="write before | after | target from one view to this PNG")
     args = parser.parse_args()
     if args.quick:
         args.resolution, args.iterations = 16, 300
     result = fit(args.resolution, args.iterations, args.seed)
+    if args.save_images:
+        persp.save(args.save_images, result["before_after_target"])
     if args.save_plot:
         import matplotlib.pyplot as plt
 

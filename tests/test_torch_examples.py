@@ -20,7 +20,7 @@ def _example(name):
     return module
 
 
-@pytest.mark.parametrize("resolution, iterations, bound", [(16, 300, 0.03), (256, 120, 0.05)])
+@pytest.mark.parametrize("resolution, iterations, bound", [(16, 300, 0.02), (256, 150, 0.04)])
 def test_fit_cube_converges(resolution, iterations, bound, record_error):
     r = _example("fit_cube").fit(resolution, iterations, log_every=100)
     record_error(f"fit_cube {resolution}x{resolution}", image_rms_before=r["image_error_before"], image_rms=r["image_error"], vertex=r["vertex_error"])

@@ -219,3 +219,13 @@ def test_import_persp_imports_neither_torch_nor_jax():
     code = "import sys, persp; persp.rasterize([[0, 0, 0, 1]] * 3, [[0, 1, 2]], (2, 2)); print('torch' in sys.modules, 'jax' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out == ["False", "False"]
+
+
+@pytest.mark.parametrize("module", ["persp.torch.nvdiffrast", "persp.torch.native"])
+def test_submodule_docstring_examples_pass(module):
+    """tests/test_docs.py runs the examples of persp's top-level modules; these are one level down."""
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0

@@ -1,6 +1,6 @@
 //! A mesh made ready for many views: [`Prepared`] keeps what every render of the same mesh
-//! would otherwise rebuild (the textures' mip chains, the face normals, the bounding sphere), so
-//! a render costs what the view costs.
+//! would otherwise rebuild (the textures' mip chains, the face normals, the antialiasing edge
+//! table, the bounding sphere), so a render costs what the view costs.
 //!
 //! Each part is built the first time a render needs it, so a mesh without textures, or rendered
 //! only in shades that read no texture, never pays for a mip chain.
@@ -9,6 +9,7 @@ use std::sync::OnceLock;
 
 use glam::DVec3;
 use persp_core::Resolution;
+use persp_core::antialias::Topology;
 use persp_core::texture::Texture as CoreTexture;
 
 use crate::camera::Camera;
@@ -70,6 +71,8 @@ impl Prepared {
 #[derive(Debug)]
 pub(crate) struct Derived {
     face_normals: OnceLock<Vec<[f32; 3]>>,
+    /// The triangles' edge table, for antialiasing the silhouettes.
+    topology: OnceLock<Topology>,
     /// One per material: its texture as the sampler takes it, with the mip chain.
     textures: Vec<OnceLock<CoreTexture>>,
 }
@@ -77,7 +80,8 @@ pub(crate) struct Derived {
 impl Derived {
     /// Empty cells for `mesh` (one texture cell per material).
     pub(crate) fn new(mesh: &Mesh) -> Derived {
-        Derived { face_normals: OnceLock::new(), textures: mesh.materials().iter().map(|_| OnceLock::new()).collect() }
+        let textures = mesh.materials().iter().map(|_| OnceLock::new()).collect();
+        Derived { face_normals: OnceLock::new(), topology: OnceLock::new(), textures }
     }
 
     /// The unit face normal of every triangle of `mesh` (the mesh these cells were made for).
@@ -86,6 +90,15 @@ impl Derived {
             let p = mesh.positions();
             mesh.triangles().iter().map(|t| face_normal(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize])).collect()
         })
+    }
+
+    /// The edge table of `mesh`'s triangles (built once; racing builders keep one, as below).
+    pub(crate) fn topology(&self, mesh: &Mesh) -> Result<&Topology> {
+        if let Some(t) = self.topology.get() {
+            return Ok(t);
+        }
+        let built = Topology::new(mesh.triangles())?;
+        Ok(self.topology.get_or_init(|| built))
     }
 
     /// Material `k`'s texture ready to sample, `None` if it has none. Two threads asking at

@@ -3,7 +3,7 @@
 
 use persp_core::{
     Attributes, ClipMesh, CullMode, Fragments, InterpMode, RasterOptions, Resolution,
-    antialias::{Silhouettes, antialias},
+    antialias::{Silhouettes, Topology, antialias},
     derivatives::interpolate_with_derivatives,
     interpolate,
     lines::{LineOptions, draw_wireframe},
@@ -218,7 +218,7 @@ pub(crate) fn draw(mesh: &Mesh, derived: &Derived, camera: &Camera, res: Resolut
         Canvas { rgba: &mut rgba, width: w, height: h }.depth_legend(near, far, shade::color::viridis);
     }
     if opts.antialias {
-        rgba = antialias_straight(&frags, &clip, tri, rgba, opts.threads)?;
+        rgba = antialias_straight(&frags, &clip, tri, derived.topology(mesh)?, rgba, opts.threads)?;
     }
     if let Some(color) = opts.wireframe {
         let mut wire = frags.clone();
@@ -266,6 +266,7 @@ fn antialias_straight(
     frags: &Fragments,
     clip: &[[f32; 4]],
     tri: &[[u32; 3]],
+    topology: &Topology,
     mut pixels: Vec<f32>,
     threads: Option<usize>,
 ) -> Result<Vec<f32>> {
@@ -274,7 +275,7 @@ fn antialias_straight(
         let a = px[c - 1];
         px[..c - 1].iter_mut().for_each(|v| *v *= a);
     }
-    let input = Silhouettes { frags: frags.view(), depth: &frags.depth, pos: clip, tri, topology: None };
+    let input = Silhouettes { frags: frags.view(), depth: &frags.depth, pos: clip, tri, topology: Some(topology) };
     let mut out = antialias(input, &pixels, c, threads)?;
     for px in out.chunks_exact_mut(c) {
         let a = px[c - 1];

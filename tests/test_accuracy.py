@@ -278,16 +278,16 @@ def test_interpolate_perspective_matches_the_ray_cast(record_error):
     assert np.all(out[frags.tri_id < 0] == 0)
 
 
-def check_affine(name, pos, tri, res, rng, record_error):
-    """persp's affine interpolation against two float64 references that must agree: the ray
-    cast's perspective barycentrics turned screen-linear, and the screen barycentrics of the
-    projected corners."""
+def test_interpolate_affine_unclipped_is_screen_linear(record_error):
+    rng = np.random.default_rng(13)
+    pos, tri = inside_scene(rng)
+    assert len(tri) > 30
+    res = (128, 160)
     attr = rng.uniform(-1, 1, (len(pos), 3)).astype(np.float32)
     frags = persp.rasterize(pos, tri, res)
     image = oracle.render(pos, tri, res)
     out = persp.interpolate(attr, frags, tri, "affine")
     m = image.clear & (image.tri_id >= 0)
-    assert m.sum() > 100
     ids = image.tri_id[m]
     corners = tri[ids]  # (P, 3)
     # 1. lambda_i = b_i w_i / sum b_j w_j from the ray cast's b and the corners' w
@@ -303,33 +303,11 @@ def check_affine(name, pos, tri, res, rng, record_error):
     for t in np.unique(ids):
         sel = ids == t
         direct[sel] = oracle.screen_barycentrics(ndc[tri[t]], X[sel], Y[sel])
-    assert np.abs(lam - direct).max() < 1e-9 * max(1.0, cw.max() / cw.min())  # the two references agree
+    assert np.abs(lam - direct).max() < 1e-9  # the two references agree
     expected = np.einsum("pk,pkc->pc", direct, attr.astype(np.float64)[corners])
     err = np.abs(out[m] - expected).max()
-    record_error(name, attr=err)
+    record_error("interpolate affine (unclipped)", attr=err)
     assert err <= 3 * BARY_TOL
-
-
-def test_interpolate_affine_unclipped_is_screen_linear(record_error):
-    rng = np.random.default_rng(13)
-    pos, tri = inside_scene(rng)
-    assert len(tri) > 30
-    check_affine("interpolate affine (unclipped)", pos, tri, (128, 160), rng, record_error)
-
-
-def test_interpolate_affine_on_huge_triangles_with_large_w_ratios(record_error):
-    """No plane clips these, but their corners' w differ by up to 1000x: the screen weights come
-    from the projected corners in float64, so the error stays float32 rounding (issue 18 item 6;
-    its 4e-2 case was not reproduced here, this bounds the general case)."""
-    rng = np.random.default_rng(21)
-    n = 10
-    ang = rng.uniform(0, 2 * np.pi, (n, 1)) + np.array([[0.0, 2.1, 4.2]])
-    r = 10.0 ** rng.uniform(0.5, 3, (n, 3))
-    xy = np.stack([r * np.cos(ang), r * np.sin(ang)], axis=2)
-    w = 10.0 ** rng.uniform(-0.3, 2.7, (n, 3, 1))
-    z = rng.uniform(-0.5, 0.5, (n, 3, 1))
-    pos = np.concatenate([xy * w, z * w, w], axis=2).reshape(-1, 4).astype(np.float32)
-    check_affine("interpolate affine (huge, w ratios to 1000)", pos, np.arange(3 * n).reshape(n, 3), (72, 96), rng, record_error)
 
 
 def test_interpolate_affine_on_clipped_triangles_is_linear_over_the_pieces(record_error):

@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::fragments::{FragmentsRef, id_runs};
 use crate::input::VertexIndex;
-use crate::setup::{ClippedPiece, screen_barycentrics};
+use crate::setup::ClippedPiece;
 #[cfg(all(target_arch = "x86_64", feature = "simd"))]
 use crate::simd::Avx2;
 use crate::store::{self, Drain, FillRow, Stores, StreamPattern};
@@ -238,7 +238,9 @@ impl Rows<'_> {
             match mode {
                 InterpMode::Flat => run.for_each(|col| put(col, a[0])),
                 InterpMode::Perspective => run.for_each(|col| put(col, weighted_sum4(bary[col], &a))),
-                InterpMode::Affine => run.for_each(|col| put(col, weighted_sum4(affine_weights(frags, t as u32, row, col), &a))),
+                InterpMode::Affine => {
+                    run.for_each(|col| put(col, weighted_sum4(affine_weights(frags, t as u32, row * width + col, row, col), &a)))
+                }
             }
         }
         first_bad
@@ -291,7 +293,9 @@ impl Rows<'_> {
             match mode {
                 InterpMode::Flat => values.chunks_exact_mut(c).for_each(|v| v.copy_from_slice(a0)),
                 InterpMode::Perspective => pixels.for_each(|(col, v)| blend(bary[col], a0, a1, a2, v)),
-                InterpMode::Affine => pixels.for_each(|(col, v)| blend(affine_weights(frags, t as u32, row, col), a0, a1, a2, v)),
+                InterpMode::Affine => {
+                    pixels.for_each(|(col, v)| blend(affine_weights(frags, t as u32, row * width + col, row, col), a0, a1, a2, v))
+                }
             }
         }
         first_bad
@@ -340,21 +344,17 @@ fn zeroed_output(pixels: usize, channels: usize) -> Result<Vec<f32>> {
     Ok(vec![0.0; n])
 }
 
-/// Screen-space weights of the pixel at (`row`, `col`) (module doc), in f64 from the projected
-/// corners: from the float32 barycentrics, `b_k w_k / sum_j b_j w_j` would multiply their
-/// rounding by the corners' w ratios, which are huge on huge triangles.
-fn affine_weights(frags: FragmentsRef, t: u32, row: usize, col: usize) -> [f32; 3] {
-    let center = [col as f64 + 0.5, row as f64 + 0.5];
+/// Screen-space weights of pixel `p` (module doc).
+fn affine_weights(frags: FragmentsRef, t: u32, p: usize, row: usize, col: usize) -> [f32; 3] {
     let pieces = frags.triangles.pieces_of(t);
     if pieces.is_empty() {
-        let data = frags.triangles;
-        let corners = data.tri[t as usize].map(|i| {
-            let p = data.pos[i as usize];
-            data.viewport.to_pixel(p[0] as f64, p[1] as f64, p[3] as f64)
-        });
-        return screen_barycentrics(corners, center).map(|v| v as f32);
+        let b = frags.bary[p];
+        let w = frags.triangles.vertex_w(t);
+        let bw = [b[0] * w[0], b[1] * w[1], b[2] * w[2]];
+        let sum = bw[0] + bw[1] + bw[2];
+        return bw.map(|v| v / sum);
     }
-    let (piece, l) = ClippedPiece::containing(pieces, center);
+    let (piece, l) = ClippedPiece::containing(pieces, [col as f64 + 0.5, row as f64 + 0.5]);
     let mut lambda = [0.0f64; 3];
     for (k, lk) in l.iter().enumerate() {
         for (out, b) in lambda.iter_mut().zip(piece.bary[k]) {

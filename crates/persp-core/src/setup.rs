@@ -104,15 +104,6 @@ pub struct CoverageTri {
     pub parent: u32,
 }
 
-/// Barycentric coordinates of point `p` in the screen triangle `[a, b, c]` (both in continuous
-/// pixel coordinates), in f64: the weights that are linear in screen space.
-pub fn screen_barycentrics([a, b, c]: [[f64; 2]; 3], p: [f64; 2]) -> [f64; 3] {
-    let area = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
-    let l1 = ((p[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (p[1] - a[1])) / area;
-    let l2 = ((b[0] - a[0]) * (p[1] - a[1]) - (p[0] - a[0]) * (b[1] - a[1])) / area;
-    [1.0 - l1 - l2, l1, l2]
-}
-
 /// A fan piece of a clipped triangle in continuous pixel coordinates, with the parent barycentrics
 /// of its corners: what affine interpolation needs on clipped triangles.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -125,7 +116,11 @@ pub struct ClippedPiece {
 impl ClippedPiece {
     /// Barycentric coordinates of pixel-space point `p` in the piece's screen triangle.
     pub fn screen_barycentrics(&self, p: [f64; 2]) -> [f64; 3] {
-        screen_barycentrics(self.pixel, p)
+        let [a, b, c] = self.pixel;
+        let area = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+        let l1 = ((p[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (p[1] - a[1])) / area;
+        let l2 = ((b[0] - a[0]) * (p[1] - a[1]) - (p[0] - a[0]) * (b[1] - a[1])) / area;
+        [1.0 - l1 - l2, l1, l2]
     }
 
     /// The piece of a clipped triangle that contains `center` best (largest smallest screen

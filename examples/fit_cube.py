@@ -10,7 +10,7 @@ and at the end the image error on fixed views.
     python examples/fit_cube.py --quick            # the form the tests run
 
 Options: --save-plot / --save-images write the convergence plot and a before | after | target
-image (docs/img/fit_cube_*.png were made with --resolution 256 --iterations 600).
+image (docs/images/fit_cube_*.png were made with --resolution 256 --iterations 600).
 """
 
 from __future__ import annotations

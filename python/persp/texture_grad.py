@@ -44,16 +44,6 @@ class TextureGradients(NamedTuple):
     """As ``grad_d_dx``, for ``d_dy``."""
 
 
-def _real(value: Any, name: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value)
-    except Exception as e:  # ragged lists and the like
-        raise ValueError(f"{name}: cannot be read as an array ({e})") from None
-    if arr.dtype.kind not in "biuf":
-        raise TypeError(f"{name}: expected real numbers, got an array of dtype {arr.dtype}")
-    return arr
-
-
 def texture_backward(
     grad_out: Any,
     tex: Texture,
@@ -97,7 +87,7 @@ def texture_backward(
         raise TypeError(f"tex: expected a persp.Texture, got {type(tex).__name__}")
     uv = _coords(uv, "uv")
     shape = uv.shape[:-1]
-    grad_out = _real(grad_out, "grad_out")
+    grad_out = _convert._asarray(grad_out, "grad_out")
     if grad_out.shape != shape + (tex.channels,):
         raise ValueError(f"grad_out: expected shape {shape + (tex.channels,)} (uv's leading shape and the texture's channels), got {grad_out.shape}")
     if (d_dx is None) != (d_dy is None):

@@ -280,7 +280,8 @@ fn antialias_straight(
     for px in out.chunks_exact_mut(c) {
         let a = px[c - 1];
         if a > 0.0 {
-            px[..c - 1].iter_mut().for_each(|v| *v = (*v / a).min(1.0));
+            let inv = 1.0 / a;
+            px[..c - 1].iter_mut().for_each(|v| *v = (*v * inv).min(1.0));
         }
     }
     Ok(out)

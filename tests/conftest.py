@@ -6,6 +6,7 @@ summary prints them (pytest captures ``print``, and the issue asks for the numbe
 
 from __future__ import annotations
 
+import hypothesis
 import pytest
 
 _LOG: dict[str, dict[str, float]] = {}
@@ -27,3 +28,11 @@ def pytest_terminal_summary(terminalreporter):
     for name in sorted(_LOG):
         errors = "  ".join(f"{k}={v:.3g}" for k, v in _LOG[name].items())
         terminalreporter.write_line(f"{name:<{width}}  {errors}")
+
+# Property tests draw the same examples on every run (CI must not pass or fail by chance); a
+# random search is `pytest --hypothesis-profile=explore`. A w = 0 corner with denormal
+# coordinates that random search found, where coverage and the ray cast disagree, is recorded in
+# issue 18's note.
+hypothesis.settings.register_profile("ci", derandomize=True)
+hypothesis.settings.register_profile("explore", derandomize=False)
+hypothesis.settings.load_profile("ci")

@@ -54,6 +54,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--quick", action="store_true", help="small scenes, for a smoke test")
     p.add_argument("--markdown", action="store_true", help="print the tables as Markdown")
     p.add_argument("--json", type=Path, help="also write every timing here")
+    p.add_argument("--mitsuba-python", type=Path, default=HERE / ".venv-mitsuba" / "bin" / "python",
+                   help="the python with Mitsuba 3 installed (default: bench/.venv-mitsuba, which scripts/bench.sh makes)")
+    p.add_argument("--no-mitsuba", action="store_true", help="leave Mitsuba out")
     args = p.parse_args(argv)
     try:
         args.threads = [int(t) for t in args.threads.split(",")]
@@ -70,14 +73,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return args
 
 
-class GLWorker:
-    """An llvmpipe worker process (``llvmpipe.py``) at one thread count, for the whole run."""
+class PeerWorker:
+    """A peer's worker process (``llvmpipe.py``, ``mitsuba_rays.py``; ``worker.py`` has the
+    protocol) at one thread count, for the whole run."""
 
-    def __init__(self, threads: int, args: argparse.Namespace, tmp: Path) -> None:
-        cmd = [sys.executable, str(HERE / "llvmpipe.py")] + ["--quick"] * args.quick
-        cmd += ["--textured"] * (persp_runner.sample_texture is not None)
-        env = dict(os.environ, LP_NUM_THREADS=str(threads), GALLIUM_DRIVER="llvmpipe")
-        self.threads, self.log = threads, tmp / f"gl-{threads}.log"
+    def __init__(self, side: str, threads: int, cmd: list[str], env: dict[str, str], tmp: Path) -> None:
+        self.side, self.threads, self.log = side, threads, tmp / f"{side}-{threads}.log"
         with self.log.open("w") as log:
             self.proc = subprocess.Popen(cmd, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log, text=True)
         self.renderer = self._reply()["renderer"]
@@ -86,7 +87,7 @@ class GLWorker:
         line = self.proc.stdout.readline()
         reply = json.loads(line) if line else {"error": f"the worker exited:\n{self.log.read_text()}"}
         if "error" in reply:
-            raise RuntimeError(f"llvmpipe worker at {self.threads} threads failed:\n{reply['error']}")
+            raise RuntimeError(f"{self.side} worker at {self.threads} threads failed:\n{reply['error']}")
         return reply
 
     def request(self, **cmd) -> dict:
@@ -99,23 +100,44 @@ class GLWorker:
         self.proc.wait()
 
 
+def peer_workers(args: argparse.Namespace, tmp: Path) -> dict[str, dict[int, PeerWorker]]:
+    """The peers' workers per side and thread count: llvmpipe always, Mitsuba unless left out
+    (``--no-mitsuba``, or its python missing: then a note on stderr)."""
+    quick = ["--quick"] * args.quick
+    gl_cmd = [sys.executable, str(HERE / "llvmpipe.py")] + quick + ["--textured"] * (persp_runner.sample_texture is not None)
+    peers = {"llvmpipe": {t: PeerWorker("llvmpipe", t, gl_cmd, dict(os.environ, LP_NUM_THREADS=str(t), GALLIUM_DRIVER="llvmpipe"), tmp)
+                          for t in args.threads}}
+    if args.no_mitsuba:
+        return peers
+    if not args.mitsuba_python.exists():
+        print(f"bench: Mitsuba left out: no {args.mitsuba_python} (scripts/bench.sh makes it; --no-mitsuba hides this)", file=sys.stderr)
+        return peers
+    mi_cmd = [str(args.mitsuba_python), str(HERE / "mitsuba_rays.py")] + quick
+    peers["mitsuba"] = {t: PeerWorker("mitsuba", t, mi_cmd + ["--threads", str(t)], dict(os.environ), tmp) for t in args.threads}
+    return peers
+
+
 def extend(into: dict, times: dict) -> None:
     """Appends each list of ``times`` to the same key of ``into``."""
     for k, v in times.items():
         into.setdefault(k, []).extend(v)
 
 
-def time_case(case: str, scene: scenes.Scene, workers: dict, args: argparse.Namespace) -> tuple[dict, dict]:
-    """The case's frames, in rounds over both sides and every thread count (module doc); returns
-    the times per thread count and the persp runners (for their last outputs)."""
+def time_case(case: str, scene: scenes.Scene, peers: dict, args: argparse.Namespace) -> tuple[dict, dict]:
+    """The case's frames, in rounds over every side and thread count (module doc); returns the
+    times per thread count (with each peer's setup time, Mitsuba's BVH build) and the persp
+    runners (for their last outputs)."""
     runners = {t: persp_runner.PerspRunner(scene, t) for t in args.threads}
-    times = {t: {"persp": {}, "llvmpipe": {}, "load": load_average()} for t in args.threads}
+    times = {t: {"persp": {}, "load": load_average(), "setup_ms": {}} | {side: {} for side in peers} for t in args.threads}
     rounds = min(args.rounds, args.frames)
     for i in range(rounds):
         n = args.frames // rounds + (i < args.frames % rounds)
         warmup = args.warmup if i == 0 else min(args.warmup, 1)
         for t in args.threads:
-            extend(times[t]["llvmpipe"], workers[t].request(op="frames", case=case, frames=n, warmup=warmup)["times"])
+            for side, workers in peers.items():
+                reply = workers[t].request(op="frames", case=case, frames=n, warmup=warmup)
+                extend(times[t][side], reply["times"])
+                times[t]["setup_ms"][side] = reply["setup_ms"]
             for mode, m in runners[t].time(n, warmup).items():
                 if m is None:  # persp has no out= for this mode: the report prints n/a
                     times[t]["persp"][mode] = None
@@ -155,6 +177,22 @@ def machine() -> str:
             f"persp {persp_runner.persp.__version__}, numpy {np.__version__}, Python {platform.python_version()}")
 
 
+def load_dump(worker: PeerWorker, case: str, tmp: Path) -> dict[str, np.ndarray]:
+    """The peer's last frame of ``case``, saved by the worker and loaded here."""
+    worker.request(op="dump", case=case, dir=str(tmp))
+    out = {k: np.load(tmp / f"{case}.{k}.npy") for k in ("tri_id", "bary", "attr") if (tmp / f"{case}.{k}.npy").exists()}
+    for f in tmp.glob(f"{case}.*.npy"):
+        f.unlink()
+    return out
+
+
+def compare_rays(scene: scenes.Scene, p: dict, mi: dict) -> dict:
+    """persp against Mitsuba's pixel-centre rays: the same checks as :func:`compare`, no attributes."""
+    a = check.agreement(p, mi)
+    a["mi_f64"] = check.bary_error_f64(scene.pos, scene.tri, mi["tri_id"], mi["bary"]).get("bary_max")
+    return a
+
+
 def compare(scene: scenes.Scene, p: dict, gl: dict) -> dict:
     a = check.agreement(p, gl)
     a["persp_f64"] = check.bary_error_f64(scene.pos, scene.tri, p["tri_id"], p["bary"]).get("bary_max")
@@ -166,17 +204,17 @@ def compare(scene: scenes.Scene, p: dict, gl: dict) -> dict:
 
 
 def run(args: argparse.Namespace) -> dict:
-    results: dict = {"machine": machine(), "cases": {}, "renderers": set()}
+    results: dict = {"machine": machine(), "cases": {}, "renderers": {}}
     print(results["machine"], file=sys.stderr)
     with tempfile.TemporaryDirectory(prefix="persp-bench-") as tmpdir:
         tmp = Path(tmpdir)
-        workers = {t: GLWorker(t, args, tmp) for t in args.threads}
+        peers = peer_workers(args, tmp)
         try:
-            results["renderers"] = sorted({w.renderer for w in workers.values()})
+            results["renderers"] = {side: sorted({w.renderer for w in ws.values()}) for side, ws in peers.items()}
             for case in args.cases:
                 print(f"{case} ...", file=sys.stderr)
                 scene = scenes.build(case, args.quick)
-                times, runners = time_case(case, scene, workers, args)
+                times, runners = time_case(case, scene, peers, args)
                 res = results["cases"][case] = {"triangles": len(scene.tri), "res": scene.res, "threads": times}
                 first = args.threads[0]
                 res["reuse"] = runners[first].reuse
@@ -184,14 +222,15 @@ def run(args: argparse.Namespace) -> dict:
                 # persp promises the same bytes at every thread count; the last frames show it.
                 res["same_bytes"] = all(np.array_equal(outs[k].view(np.uint8), runners[t].outputs()[k].view(np.uint8))
                                         for t in args.threads[1:] for k in outs)
-                workers[first].request(op="dump", case=case, dir=str(tmp))
-                gl_out = {k: np.load(tmp / f"{case}.{k}.npy") for k in ("tri_id", "bary", "attr") if (tmp / f"{case}.{k}.npy").exists()}
-                res["check"] = compare(scene, outs, gl_out)
+                res["check"] = compare(scene, outs, load_dump(peers["llvmpipe"][first], case, tmp))
+                if "mitsuba" in peers:
+                    res["check_mitsuba"] = compare_rays(scene, outs, load_dump(peers["mitsuba"][first], case, tmp))
                 res["covered"] = int((outs["tri_id"] >= 0).sum())
-                del gl_out, outs, runners
+                del outs, runners
         finally:
-            for w in workers.values():
-                w.close()
+            for ws in peers.values():
+                for w in ws.values():
+                    w.close()
         if "S1-4K" in args.cases:
             h, w = scenes.build("S1-4K", args.quick).res
             nbytes = floor.GBUFFER_BYTES_PER_PIXEL * h * w
@@ -201,10 +240,13 @@ def run(args: argparse.Namespace) -> dict:
 
 def frames(res: dict, t: int, side: str) -> list[float]:
     """Frame times (ms) of one side of a case at ``t`` threads, as the ratio takes them: persp
-    into reused outputs where it has ``out=`` (else fresh), llvmpipe with upload and readback."""
+    into reused outputs where it has ``out=`` (else fresh), llvmpipe with upload and readback,
+    Mitsuba's rays traced and handed over as numpy arrays."""
     r = res["threads"][t][side]
     if side == "llvmpipe":
         return per_frame(r, ("upload", "draw", "readback"))
+    if side == "mitsuba":
+        return per_frame(r, ("trace", "numpy"))
     return per_frame(r["reused"] or r["fresh"], ("raster", "interp"))
 
 
@@ -241,7 +283,8 @@ def targets(results: dict, args: argparse.Namespace) -> list[list[str]]:
 
 def report(results: dict, args: argparse.Namespace) -> str:
     md = args.markdown
-    out = [f"Machine: {results['machine']}", f"llvmpipe: {'; '.join(results['renderers'])}", ""]
+    out = [f"Machine: {results['machine']}"] + [f"{side}: {'; '.join(r)}" for side, r in results["renderers"].items()] + [""]
+    with_mi = "mitsuba" in results["renderers"]
     rows = []
     for case, res in results["cases"].items():
         for t, r in res["threads"].items():
@@ -258,15 +301,22 @@ def report(results: dict, args: argparse.Namespace) -> str:
                          f"{plain / median(gl_noread):.2f}", f"{min(best) / min(gl_full):.2f}",
                          f"{res['triangles'] / sec / 1e6:.3g}",
                          f"{res['covered'] / sec / 1e6:.3g}", f"{r['load']:.1f}"])
+            if with_mi:
+                mi = frames(res, t, "mitsuba")
+                rows[-1][-1:-1] = [stat(mi), f"{r['setup_ms']['mitsuba']:.0f}", f"{plain / median(mi):.2f}", f"{median(best) / median(mi):.2f}"]
     out.append("Frame times in ms, median [min-max]. 'plain' is persp.rasterize returning new arrays (what a "
                "loop of plain calls gets), 'out=' reuses the previous frame's buffers; llvmpipe includes "
                "upload and readback, 'no readback' leaves the frame in its framebuffer (the strict comparison).")
     out.append("'persp raster' is the rasterize part of the out= column (the rest is interpolate); "
                "'ratio of mins' is the less load-sensitive out= / llvmpipe ratio of the fastest frames; "
                "'load' is the 1-minute load average when the case started (the bench's own threads included).")
+    if with_mi:
+        out.append("'mitsuba' is Mitsuba 3's frame (a ray per pixel centre: rays, trace, ids and barycentrics into numpy "
+                   "arrays); 'mitsuba BVH' its BVH build for the case, once, outside the frames.")
+    mi_heads = ["mitsuba", "mitsuba BVH", "plain / mitsuba", "out= / mitsuba"] if with_mi else []
     out.append(table(["scene", "thr", "persp plain", "persp out=", "plain / out=", "persp raster", "llvmpipe", "llvmpipe no readback",
                       "plain / llvmpipe", "out= / llvmpipe", "plain / no readback", "ratio of mins", "persp Mtri/s",
-                      "persp Mfrag/s", "load"], rows, md))
+                      "persp Mfrag/s"] + mi_heads + ["load"], rows, md))
 
     lo, hi = min(args.threads), max(args.threads)
     if lo != hi:
@@ -303,9 +353,15 @@ def report(results: dict, args: argparse.Namespace) -> str:
             "triangle; each side's max barycentric error against float64 at sampled pixels:",
             table(["scene", "tri_id agree", "covered persp / gl", "bary max", "bary p99.9", "persp vs f64",
                    "llvmpipe vs f64", "attr max"], rows, md)]
-    low = [case for case, res in results["cases"].items() if res["check"]["id_agree"] < 0.99]
+    if with_mi:
+        rows = [[case, f"{100 * c['id_agree']:.3f}%", f"{100 * c['covered_gl']:.1f}%", fmt(c.get("bary_max")), fmt(c.get("bary_p999")),
+                 fmt(c["mi_f64"])] for case, c in ((case, res["check_mitsuba"]) for case, res in results["cases"].items())]
+        out += ["", "Agreement with Mitsuba (first thread count), the same checks:",
+                table(["scene", "tri_id agree", "covered mitsuba", "bary max", "bary p99.9", "mitsuba vs f64"], rows, md)]
+    low = [f"{case} ({name})" for case, res in results["cases"].items() for name, key in (("llvmpipe", "check"), ("mitsuba", "check_mitsuba"))
+           if key in res and res[key]["id_agree"] < 0.99]
     if low:
-        out.append(f"WARNING: tri_id agreement below 99% on {', '.join(low)}: the two sides may not draw the same thing.")
+        out.append(f"WARNING: tri_id agreement below 99% on {', '.join(low)}: the sides may not draw the same thing.")
     differ = [case for case, res in results["cases"].items() if not res["same_bytes"]]
     out.append(f"persp's outputs at {', '.join(map(str, args.threads))} threads: "
                + (f"DIFFERENT on {', '.join(differ)}" if differ else "the same bytes on every scene") + ".")

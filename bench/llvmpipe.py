@@ -21,23 +21,22 @@ equal depth the triangle drawn first wins, as in persp.
 
 llvmpipe reads ``LP_NUM_THREADS`` when the context is created, so each thread count runs in its own
 process: ``bench.py`` starts this file as a worker per thread count for the whole run and asks it
-for a few frames at a time, in turn with persp (``python llvmpipe.py``, one JSON request a line).
+for a few frames at a time, in turn with persp (``python llvmpipe.py``, one JSON request a line:
+``worker.py``).
 """
 
 from __future__ import annotations
 
 import argparse
 import ctypes
-import json
 import os
 import sys
 import time
-import traceback
-from pathlib import Path
 
 import numpy as np
 
 import scenes
+import worker
 
 GL_COLOR, GL_DEPTH = 0x1800, 0x1801
 
@@ -242,6 +241,10 @@ class Renderer:
         t3 = time.perf_counter()
         return {"upload": 1e3 * (t1 - t0), "draw": 1e3 * (t2 - t1), "readback": 1e3 * (t3 - t2)}
 
+    def release(self) -> None:
+        self.vao.release()
+        self.fbo.release()
+
     def outputs(self) -> dict[str, np.ndarray]:
         """The last frame's G-buffer, row 0 on top, as persp lays it out."""
         out = {
@@ -261,38 +264,6 @@ def _with_defines(src: str, defines: dict[str, str]) -> str:
     return "\n".join([head] + [f"#define {k} {v}" for k, v in defines.items()] + [rest])
 
 
-class Worker:
-    """The scenes one worker has loaded: the current case's renderer, made on its first request."""
-
-    def __init__(self, ctx, quick: bool, textured: bool) -> None:
-        self.ctx, self.quick, self.textured = ctx, quick, textured
-        self.case: str | None = None
-        self.renderer: Renderer | None = None
-
-    def load(self, name: str) -> Renderer:
-        if self.case != name:
-            if self.renderer is not None:
-                self.renderer.vao.release()
-                self.renderer.fbo.release()
-            self.renderer, self.case = Renderer(self.ctx, scenes.build(name, self.quick), self.textured), name
-        return self.renderer
-
-    def handle(self, cmd: dict) -> dict:
-        """``{"op": "frames", "case", "frames", "warmup"}``: times; ``{"op": "dump", "case",
-        "dir"}``: the last frame's outputs saved as ``<dir>/<case>.<name>.npy``."""
-        r = self.load(cmd["case"])
-        if cmd["op"] == "frames":
-            for _ in range(cmd["warmup"]):
-                r.frame()
-            times = [r.frame() for _ in range(cmd["frames"])]
-            return {"times": {k: [t[k] for t in times] for k in times[0]}}
-        if cmd["op"] == "dump":
-            for key, arr in r.outputs().items():
-                np.save(Path(cmd["dir"]) / f"{cmd['case']}.{key}.npy", np.ascontiguousarray(arr))
-            return {"ok": True}
-        raise ValueError(f"unknown op {cmd['op']!r}")
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description="llvmpipe worker of the persp bench (one thread count per process): "
                                 "reads one JSON request a line on stdin, answers one JSON line on stdout")
@@ -300,15 +271,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--textured", action="store_true", help="sample S4's texture (only when persp can too)")
     args = p.parse_args(argv)
     ctx = create_context()
-    worker = Worker(ctx, args.quick, args.textured)
-    print(json.dumps({"renderer": describe(ctx)}), flush=True)
-    for line in sys.stdin:
-        try:
-            reply = worker.handle(json.loads(line))
-        except Exception:  # the bench shows it and stops
-            reply = {"error": traceback.format_exc()}
-        print(json.dumps(reply), flush=True)
-    return 0
+    return worker.serve(worker.Worker(lambda scene: Renderer(ctx, scene, args.textured), args.quick), describe(ctx))
 
 
 if __name__ == "__main__":

@@ -92,3 +92,85 @@ def test_the_limit_bounds_the_pool():
         persp.set_buffer_pool_limit(-1)
     with pytest.raises(TypeError, match="limit"):
         persp.set_buffer_pool_limit(1.5)
+
+
+# The other plain calls that return image-sized arrays: each output's memory comes from the
+# pool when it holds a buffer of that length, and goes back to it when numpy frees it.
+TEX = np.random.default_rng(9).integers(0, 256, (16, 16, 4), dtype=np.uint8)
+
+
+def _uv(pos):
+    return np.ascontiguousarray((pos[:, :2] / pos[:, 3:] + 1.0) * 0.7, dtype=np.float32)
+
+
+PLAIN_CALLS = {
+    "texture_fragments": lambda pos, tri, frags: persp.texture_fragments(persp.Texture(TEX), _uv(pos), frags, tri),
+    "texture": lambda pos, tri, frags: persp.texture(persp.Texture(TEX), np.random.default_rng(len(tri)).uniform(-1, 2, (H, W, 2))),
+    "rasterize_lines": lambda pos, tri, frags: persp.rasterize_lines(pos, tri[:, :2], (H, W), 2.0),
+    "rasterize_points": lambda pos, tri, frags: persp.rasterize_points(pos, (H, W), 3.0),
+}
+
+
+def planes(result):
+    """The arrays a call returned (a Fragments' four planes, or the one array)."""
+    if isinstance(result, persp.Fragments):
+        return [result.tri_id, result.bary, result.depth, result.w]
+    return [result]
+
+
+def frags_of(seed):
+    pos, tri = scene(seed)
+    return pos, tri, persp.rasterize(pos, tri, (H, W))
+
+
+@pytest.mark.parametrize("call", PLAIN_CALLS)
+def test_every_plain_output_comes_back_from_the_pool(call):
+    pos, tri, frags = frags_of(10)
+    first = PLAIN_CALLS[call](pos, tri, frags)
+    addresses = {a.ctypes.data for a in planes(first)}
+    nbytes = sum(a.nbytes for a in planes(first))
+    del first
+    gc.collect()
+    again = PLAIN_CALLS[call](pos, tri, frags)
+    assert {a.ctypes.data for a in planes(again)} == addresses
+    del frags, again
+    gc.collect()
+    assert persp.release_buffers() == nbytes + GBUFFER_BYTES
+
+
+@pytest.mark.parametrize("call", PLAIN_CALLS)
+def test_an_output_still_referenced_is_never_reused(call):
+    pos, tri, frags = frags_of(11)
+    arrays = planes(PLAIN_CALLS[call](pos, tri, frags))
+    # A slice, a view of another dtype and the array itself, each kept past the next calls.
+    picked = [arrays[0], arrays[-1], arrays[len(arrays) // 2]]
+    kept = [picked[0][::2, 1:], picked[1].view(np.uint8), picked[2]]
+    copies = [k.copy() for k in kept]
+    held = {a.ctypes.data for a in picked}
+    del picked
+    del arrays
+    gc.collect()
+    for seed in (12, 13, 14):
+        other = frags_of(seed)
+        for a in planes(PLAIN_CALLS[call](*other)):
+            assert a.ctypes.data not in held
+    for k, c in zip(kept, copies):
+        assert k.tobytes() == c.tobytes()
+
+
+@pytest.mark.parametrize("call", PLAIN_CALLS)
+def test_recycled_outputs_hold_the_bytes_of_fresh_ones(call):
+    pos, tri, frags = frags_of(15)
+    persp.set_buffer_pool_limit(0)
+    fresh = [a.copy() for a in planes(PLAIN_CALLS[call](pos, tri, frags))]
+    persp.set_buffer_pool_limit(persp.memory.DEFAULT_LIMIT)
+    pooled = set()
+    for seed in (16, 17):  # fill the pool with buffers holding other outputs
+        other = frags_of(seed)
+        pooled |= {a.ctypes.data for a in planes(PLAIN_CALLS[call](*other)) + planes(other[2])}
+        del other
+    gc.collect()
+    recycled = planes(PLAIN_CALLS[call](pos, tri, frags))
+    assert {a.ctypes.data for a in recycled} <= pooled
+    for a, b in zip(recycled, fresh):
+        assert a.tobytes() == b.tobytes()

@@ -1,11 +1,13 @@
 """The memory of the arrays plain calls return: recycled, within a bound.
 
-``rasterize`` and ``interpolate`` called without ``out=`` return arrays whose memory persp lends
-to numpy. When numpy frees an array and every view of it, that memory goes back to a pool, and
-the next call that needs a buffer of the same length renders into it, as ``out=`` would: a loop
-of plain calls reuses memory already faulted in instead of paying fresh page faults every frame.
-A buffer any array or view still refers to is never reused. The pool holds at most
-``DEFAULT_LIMIT`` bytes (512 MiB), the most recently freed buffers first.
+``rasterize``, ``rasterize_lines``, ``rasterize_points``, ``interpolate`` (without derivatives),
+``texture`` and ``texture_fragments`` called without ``out=`` (or ``over=``) return arrays whose
+memory persp lends to numpy, as do ``render``'s planes. When numpy frees an array and every view
+of it, that memory goes back to a pool, and the next call that needs a buffer of the same length
+renders into it, as ``out=`` would: a loop of plain calls reuses memory already faulted in
+instead of paying fresh page faults every frame. A buffer any array or view still refers to is
+never reused. The pool holds at most ``DEFAULT_LIMIT`` bytes (512 MiB), the most recently freed
+buffers first.
 
 >>> import numpy as np, persp
 >>> old = persp.set_buffer_pool_limit(64 << 20)   # returns the previous limit

@@ -63,8 +63,8 @@ pub use grad::{
 pub use input::{ClipMesh, CullMode, Resolution, VertexIndex};
 pub use interpolate::{Attributes, InterpMode, interpolate, interpolate_into};
 pub use lines::{
-    ClipSegments, LineOptions, PointOptions, draw_wireframe, mesh_edges, rasterize_lines, rasterize_lines_over, rasterize_points,
-    rasterize_points_over,
+    ClipSegments, LineOptions, PointOptions, draw_wireframe, mesh_edges, rasterize_lines, rasterize_lines_into, rasterize_lines_over,
+    rasterize_points, rasterize_points_into, rasterize_points_over,
 };
 pub use pipeline::{RasterOptions, rasterize, rasterize_into};
 pub use texture::{ColorSpace, Filter, Sampler, Texture, Wrap};

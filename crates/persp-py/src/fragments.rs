@@ -52,13 +52,14 @@ pub fn resolution(height: i64, width: i64) -> PyResult<Resolution> {
     Resolution::new(height, width).map_err(to_py)
 }
 
-/// A new `Fragments` from `draw`'s output (run with the GIL released), or `draw_over` run on the
-/// planes of `target` (named `arg` in errors), which is returned.
+/// `draw_over` run on the planes of `target` (named `arg` in errors), which is returned; without
+/// a target, a new `Fragments` ([`new`]). Each runs with the GIL released.
 pub fn new_or_over<'py>(
     py: Python<'py>,
     res: Resolution,
     target: Option<(&str, Bound<'py, Fragments>)>,
     draw: impl FnOnce() -> persp_core::Result<persp_core::Fragments> + Send,
+    draw_into: impl FnOnce(GBufferMut<'_>, &mut TriangleData) -> persp_core::Result<()> + Send,
     draw_over: impl FnOnce(GBufferMut<'_>, &mut TriangleData) -> persp_core::Result<()> + Send,
 ) -> PyResult<Py<Fragments>> {
     match target {
@@ -66,11 +67,30 @@ pub fn new_or_over<'py>(
             Fragments::draw_over(&target, py, res, arg, draw_over)?;
             Ok(target.unbind())
         }
-        None => {
-            let frags = py.detach(draw).map_err(to_py)?;
-            Py::new(py, Fragments::from_core(py, frags)?)
-        }
+        None => new(py, res, draw, draw_into),
     }
+}
+
+/// A new `Fragments`: `draw_into` renders into a recycled G-buffer of the output pool (`pool`)
+/// when it has one of this size, memory already faulted in, as `out=` does (it must write every
+/// pixel); else `draw` into fresh memory. Both run with the GIL released.
+fn new<'py>(
+    py: Python<'py>,
+    res: Resolution,
+    draw: impl FnOnce() -> persp_core::Result<persp_core::Fragments> + Send,
+    draw_into: impl FnOnce(GBufferMut<'_>, &mut TriangleData) -> persp_core::Result<()> + Send,
+) -> PyResult<Py<Fragments>> {
+    let frags = match crate::pool::take_gbuffer(res.pixels()) {
+        Some(mut planes) => {
+            let mut triangles = TriangleData::empty(res);
+            let gbuf =
+                GBufferMut { tri_id: &mut planes.0, bary: bytemuck::cast_slice_mut(&mut planes.1), depth: &mut planes.2, w: &mut planes.3 };
+            py.detach(|| draw_into(gbuf, &mut triangles)).map_err(to_py)?;
+            Fragments::from_planes(py, res, planes, triangles)?
+        }
+        None => Fragments::from_core(py, py.detach(draw).map_err(to_py)?)?,
+    };
+    Py::new(py, frags)
 }
 
 impl Fragments {
@@ -81,7 +101,7 @@ impl Fragments {
     }
 
     /// A `Fragments` of planes `(tri_id, bary flat, depth, w)`, lent to numpy from the pool.
-    pub fn from_planes(
+    fn from_planes(
         py: Python<'_>,
         res: Resolution,
         (tri_id, bary, depth, w): crate::pool::GBufferPlanes,

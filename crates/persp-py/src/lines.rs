@@ -34,6 +34,7 @@ fn rasterize_lines<'py>(
         res,
         over.map(|o| ("over", o)),
         || persp_core::rasterize_lines(&segs, res, &opts),
+        |gbuf, prims| persp_core::rasterize_lines_into(&segs, res, &opts, gbuf, prims),
         |gbuf, prims| persp_core::rasterize_lines_over(&segs, res, &opts, gbuf, prims),
     )
 }
@@ -60,6 +61,7 @@ fn rasterize_points<'py>(
         res,
         over.map(|o| ("over", o)),
         || persp_core::rasterize_points(pos, res, &opts),
+        |gbuf, prims| persp_core::rasterize_points_into(pos, res, &opts, gbuf, prims),
         |gbuf, prims| persp_core::rasterize_points_over(pos, res, &opts, gbuf, prims),
     )
 }

@@ -29,17 +29,7 @@ pub fn rasterize<'py>(
     let pos = rows::<f32, 4>(&pos, "pos")?;
     let mesh = with_index_rows!(&tri, "tri", 3, |t| ClipMesh::new(pos, t)).map_err(to_py)?;
     let into = |gbuf: GBufferMut<'_>, triangles: &mut TriangleData| persp_core::rasterize_into(&mesh, res, &opts, gbuf, triangles);
-    if out.is_none()
-        && let Some(mut planes) = pool::take_gbuffer(res.pixels())
-    {
-        // Recycled memory, already faulted in: rendered into as `out=` is.
-        let mut triangles = TriangleData::empty(res);
-        let gbuf =
-            GBufferMut { tri_id: &mut planes.0, bary: bytemuck::cast_slice_mut(&mut planes.1), depth: &mut planes.2, w: &mut planes.3 };
-        py.detach(|| into(gbuf, &mut triangles)).map_err(to_py)?;
-        return Py::new(py, Fragments::from_planes(py, res, planes, triangles)?);
-    }
-    new_or_over(py, res, out.map(|o| ("out", o)), || persp_core::rasterize(&mesh, res, &opts), into)
+    new_or_over(py, res, out.map(|o| ("out", o)), || persp_core::rasterize(&mesh, res, &opts), into, into)
 }
 
 /// Sets the output pool's limit in bytes (`pool`); returns the previous one.

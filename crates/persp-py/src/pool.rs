@@ -96,6 +96,19 @@ pub fn take<T: Pooled>(len: usize) -> Option<Vec<T>> {
     T::unwrap(buffer).ok()
 }
 
+/// A plain call's output of `len` values: a recycled buffer from the pool, every value written by
+/// `into`, when the pool has one of that length; else the new one `fresh` makes.
+pub fn recycled_or<T: Pooled, E>(
+    len: usize,
+    into: impl FnOnce(&mut [T]) -> Result<(), E>,
+    fresh: impl FnOnce() -> Result<Vec<T>, E>,
+) -> Result<Vec<T>, E> {
+    match take::<T>(len) {
+        Some(mut values) => into(&mut values).map(|()| values),
+        None => fresh(),
+    }
+}
+
 /// A G-buffer's planes: `tri_id`, `bary` flat, `depth`, `w`.
 pub type GBufferPlanes = (Vec<i32>, Vec<f32>, Vec<f32>, Vec<f32>);
 

@@ -2,13 +2,16 @@
 //! shapes are coerced in `python/persp/texture.py`; sizes and values are the core's to check.
 
 use numpy::{PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
-use persp_core::texture::{ColorSpace, Filter, Level, Sampler, Wrap, sample, texture_fragments as fused, texture_fragments_into};
+use persp_core::texture::{
+    ColorSpace, Filter, Level, Sampler, Wrap, sample, sample_into, texture_fragments as fused, texture_fragments_into,
+};
 use persp_core::threads::Execution;
 use pyo3::prelude::*;
 
 use crate::convert::{Indices, rows, to_numpy, with_index_rows};
 use crate::errors::{self, to_py};
 use crate::fragments::Fragments;
+use crate::pool::{self, lend};
 
 /// A texture with its mip chain (linear f32 texels), built once and sampled many times.
 #[pyclass(frozen, name = "Texture", module = "persp._persp")]
@@ -129,8 +132,18 @@ fn texture<'py>(
         _ => return Err(errors::value("uv_dx, uv_dy", "give both derivatives or neither")),
     };
     let tex = &tex.get().inner;
-    let values = py.detach(|| sample(tex, coords, derivatives, &sampler, exec)).map_err(to_py)?;
-    to_numpy(py, (coords.len(), tex.channels()), values)
+    // Recycled memory from the output pool (`pool`) when it has a buffer of this length.
+    let len = coords.len() * tex.channels();
+    let values = py
+        .detach(|| {
+            pool::recycled_or(
+                len,
+                |out| sample_into(tex, coords, derivatives, &sampler, exec, out),
+                || sample(tex, coords, derivatives, &sampler, exec),
+            )
+        })
+        .map_err(to_py)?;
+    lend(py, (coords.len(), tex.channels()), values)
 }
 
 /// `persp_core::texture::texture_fragments`: `(H, W, C)`, fresh or into `out`.
@@ -159,9 +172,16 @@ fn texture_fragments<'py>(
     Fragments::with_view(&frags, "frags", |view| {
         let shape = (view.res.height(), view.res.width(), tex.channels());
         let Some(out) = out else {
-            // A fresh output, calloc'd by the core and moved into numpy without a copy.
-            let values = with_index_rows!(&tri, "tri", 3, |t| py.detach(|| fused(tex, view, t, uv, &sampler, exec))).map_err(to_py)?;
-            return to_numpy(py, shape, values);
+            // A recycled buffer from the output pool (`pool`), else one calloc'd by the core; lent
+            // to numpy without a copy either way.
+            let len = shape.0 * shape.1 * shape.2;
+            let values = with_index_rows!(&tri, "tri", 3, |t| py.detach(|| pool::recycled_or(
+                len,
+                |out| texture_fragments_into(tex, view, t, uv, &sampler, exec, out),
+                || fused(tex, view, t, uv, &sampler, exec)
+            )))
+            .map_err(to_py)?;
+            return lend(py, shape, values);
         };
         if out.shape() != [shape.0, shape.1, shape.2] {
             return Err(errors::value("out", format!("expected a float32 array of shape {shape:?}, got {:?}", out.shape())));

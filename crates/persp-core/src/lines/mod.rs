@@ -171,9 +171,22 @@ fn check_bias(v: f64) -> Result<()> {
 /// ```
 pub fn rasterize_lines(segs: &ClipSegments, res: Resolution, opts: &LineOptions) -> Result<Fragments> {
     let mut frags = Fragments::zeroed(res)?;
-    let (out, _) = frags.split_mut();
-    frags.triangles = draw_segments(segs, res, opts, out, Target::Clear, 0)?.into_data(segs.pos, res);
+    let (out, prims) = frags.split_mut();
+    rasterize_lines_into(segs, res, opts, out, prims)?;
     Ok(frags)
+}
+
+/// [`rasterize_lines`] into existing planes (every pixel is written, whatever they held) and
+/// per-primitive data (replaced), so that a caller can recycle a G-buffer's memory.
+pub fn rasterize_lines_into(
+    segs: &ClipSegments,
+    res: Resolution,
+    opts: &LineOptions,
+    out: GBufferMut,
+    prims: &mut TriangleData,
+) -> Result<()> {
+    *prims = draw_segments(segs, res, opts, out, Target::Clear, 0)?.into_data(segs.pos, res);
+    Ok(())
 }
 
 /// Draws segments over an existing G-buffer `out` (a triangle raster, say) whose per-primitive
@@ -224,9 +237,21 @@ pub fn rasterize_lines_over(
 /// ```
 pub fn rasterize_points(pos: &[[f32; 4]], res: Resolution, opts: &PointOptions) -> Result<Fragments> {
     let mut frags = Fragments::zeroed(res)?;
-    let (out, _) = frags.split_mut();
-    frags.triangles = draw_points(pos, res, opts, out, Target::Clear, 0)?.into_data(pos, res);
+    let (out, prims) = frags.split_mut();
+    rasterize_points_into(pos, res, opts, out, prims)?;
     Ok(frags)
+}
+
+/// [`rasterize_points`] into existing planes and per-primitive data, as [`rasterize_lines_into`].
+pub fn rasterize_points_into(
+    pos: &[[f32; 4]],
+    res: Resolution,
+    opts: &PointOptions,
+    out: GBufferMut,
+    prims: &mut TriangleData,
+) -> Result<()> {
+    *prims = draw_points(pos, res, opts, out, Target::Clear, 0)?.into_data(pos, res);
+    Ok(())
 }
 
 /// Draws points over an existing G-buffer, as [`rasterize_lines_over`] draws segments: point `i`

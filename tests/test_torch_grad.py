@@ -124,6 +124,7 @@ def test_opcheck_registrations():
     frags = native.rasterize(pos[0], tri, RES)
     cases = [
         (ops.nv_rasterize, (pos.requires_grad_(), tri, res, None)),
+        (ops.nv_rasterize, (pos, tri, res, None, False)),
         (ops.nv_texture, (tex.requires_grad_(), uv, da, "trilinear", "repeat", 0)),
         (ops.rasterize, (pos[0].detach().requires_grad_(), tri, res)),
         (ops.texture, (tex[0].detach().requires_grad_(), uv[0], None, None, "bilinear", "repeat")),

@@ -68,6 +68,7 @@ def test_rast_follows_nvdiffrast_conventions_on_a_hand_made_scene():
     # Empty pixels are all zero.
     empty = _cast(POS, TRI, RES)[0] == -1
     assert empty.sum() > 5 and not rast[empty & _clear_empty(POS, TRI, RES)].any()
+    assert not np.signbit(rast_db[rast[..., 3] == 0]).any()  # +0, not -0, where empty
     # rast_db = (du/dX, du/dY, dv/dX, dv/dY) per pixel, Y up: central differences of the ray cast.
     h = 1e-3
     for k, (dx, dy) in enumerate([(h, 0), (0, h)]):
@@ -213,6 +214,22 @@ def test_topology_hash_contexts_and_errors():
         dr.rasterize(GLCTX, pos, tri.float(), RES)
     with pytest.raises(ValueError, match="diff_attrs: channel 7"):
         dr.interpolate(_t(POS[:, :3]), rast, tri, diff_attrs=[7])
+
+
+def test_context_without_rast_db():
+    """output_db=False (nvdiffrast's OpenGL context option): rast_db is (B, H, W, 0) and rast,
+    and its gradients, are those of the default context."""
+    tri = _t(TRI, torch.int32)
+    grads, rasts = [], []
+    for glctx in (dr.RasterizeGLContext(output_db=False), GLCTX):
+        pos = _t(POS)[None].requires_grad_()
+        rast, rast_db = dr.rasterize(glctx, pos, tri, RES)
+        assert rast_db.shape == (1,) + RES + ((0,) if not glctx.output_db else (4,))
+        (rast[..., :3] ** 2).sum().backward()
+        grads.append(pos.grad)
+        rasts.append(rast.detach())
+    assert grads[0].abs().max() > 0
+    assert torch.equal(rasts[0], rasts[1]) and torch.equal(grads[0], grads[1])
 
 
 def test_import_persp_imports_neither_torch_nor_jax():

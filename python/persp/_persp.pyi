@@ -18,9 +18,11 @@ __all__ = [
     "release_buffers",
     "rasterize",
     "interpolate",
-    "barycentric_derivatives",
     "rasterize_backward",
     "interpolate_backward",
+    "gl_rast",
+    "gl_rasterize_backward",
+    "gl_interpolate_backward",
     "rasterize_lines",
     "rasterize_points",
     "draw_wireframe",
@@ -93,9 +95,6 @@ def interpolate(
     derivatives: bool,
 ) -> Any: ...
 
-def barycentric_derivatives(
-    frags: Fragments, threads: Optional[int]
-) -> Tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
 
 # --- gradients (wrapped by persp/gradients.py) ---
 
@@ -120,6 +119,30 @@ def interpolate_backward(
     grad_d_dy: Optional[npt.NDArray[np.floating[Any]]],
     threads: Optional[int],
 ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], Optional[npt.NDArray[np.float64]], Optional[npt.NDArray[np.float64]]]: ...
+
+# --- nvdiffrast's layout (wrapped by persp/torch/nvdiffrast.py) ---
+
+def gl_rast(
+    images: List[Fragments], id_offsets: List[int], with_db: bool, threads: Optional[int]
+) -> Tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
+def gl_rasterize_backward(
+    frags: Fragments,
+    pos: npt.NDArray[np.float32],
+    tri: npt.NDArray[np.integer[Any]],
+    grad_rast: Optional[npt.NDArray[np.floating[Any]]],
+    grad_db: Optional[npt.NDArray[np.floating[Any]]],
+    threads: Optional[int],
+) -> npt.NDArray[np.float64]: ...
+def gl_interpolate_backward(
+    grad_out: npt.NDArray[np.floating[Any]],
+    frags: Fragments,
+    attr: npt.NDArray[np.floating[Any]],
+    tri: npt.NDArray[np.integer[Any]],
+    grad_d_dx: Optional[npt.NDArray[np.floating[Any]]],
+    grad_d_dy: Optional[npt.NDArray[np.floating[Any]]],
+    wide_rast: bool,
+    threads: Optional[int],
+) -> Tuple[npt.NDArray[np.float64], npt.NDArray[Any], Optional[npt.NDArray[Any]]]: ...
 
 # --- lines and points (wrapped by persp/lines.py) ---
 

@@ -157,7 +157,10 @@ def is_shared(value: Any, batched_ndim: int) -> bool:
 
 
 def stack(parts: Sequence[Optional[np.ndarray]]) -> Optional[np.ndarray]:
-    return None if parts[0] is None else np.stack(parts)
+    """The images' arrays stacked on a new first axis (one image: a view of its array, no copy)."""
+    if parts[0] is None:
+        return None
+    return parts[0][None] if len(parts) == 1 else np.stack(parts)
 
 
 def combine(parts: Sequence[Optional[np.ndarray]], shared: bool) -> Optional[np.ndarray]:

@@ -223,26 +223,6 @@ fn derivatives_into<I: VertexIndex>(
     })
 }
 
-/// The perspective-correct derivatives of every pixel's three weights (`bary`), each `(H, W, 3)`
-/// row-major: `d_dx` per +1 column, `d_dy` per +1 row (module doc), zero at empty pixels. The
-/// weights' own derivatives, for callers that need them without an attribute (nvdiffrast's
-/// `rast_db`), as [`interpolate_with_derivatives`] computes them (the same f64 values, rounded
-/// once).
-pub fn barycentric_derivatives(frags: FragmentsRef, threads: Option<usize>) -> Result<(Vec<f32>, Vec<f32>)> {
-    let count = frags.triangles.count();
-    if let Some(p) = frags.tri_id.iter().position(|&t| t >= 0 && t as usize >= count) {
-        return Err(frags.bad_tri_id(p));
-    }
-    let mut d_dx = vec![0.0f32; frags.res.pixels() * 3];
-    let mut d_dy = vec![0.0f32; frags.res.pixels() * 3];
-    for_each_covered(frags, InterpMode::Perspective, 3, threads, &mut d_dx, &mut d_dy, |_, g, dx, dy| {
-        for k in 0..3 {
-            (dx[k], dy[k]) = (g.dx[k] as f32, g.dy[k] as f32);
-        }
-    })?;
-    Ok((d_dx, d_dy))
-}
-
 /// Calls `f(t, g, dx, dy)` at every covered pixel (none for "flat"), with its triangle `t`, its
 /// weight derivatives `g` and its `c` values of `d_dx` and `d_dy`; rows in parallel, the planes
 /// computed once per run of pixels of one triangle. `tri_id` must name valid triangles.

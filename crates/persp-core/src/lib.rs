@@ -39,6 +39,7 @@ pub mod edge;
 pub mod error;
 pub mod fixed;
 pub mod fragments;
+pub mod gl_layout;
 pub mod grad;
 pub mod input;
 pub mod interpolate;
@@ -54,11 +55,12 @@ pub mod texture;
 pub mod threads;
 pub mod viewport;
 
-pub use derivatives::{Interpolated, barycentric_derivatives, interpolate_with_derivatives, interpolate_with_derivatives_into};
+pub use derivatives::{Interpolated, interpolate_with_derivatives, interpolate_with_derivatives_into};
 pub use error::{Error, ErrorKind, Result};
 pub use fragments::{Fragments, FragmentsRef, GBufferMut, TriangleData};
 pub use grad::{
-    FragmentGrads, InterpolateGrads, InterpolatedGrads, TextureGradients, interpolate_backward, rasterize_backward, texture_backward,
+    FragmentGrads, InterpolateGrads, InterpolatedGrads, PixelGrads, TextureGradients, UpstreamGrads, interpolate_backward,
+    rasterize_backward, texture_backward,
 };
 pub use input::{ClipMesh, CullMode, Resolution, VertexIndex};
 pub use interpolate::{Attributes, InterpMode, interpolate, interpolate_into};

@@ -14,7 +14,7 @@ mod common;
 
 use common::*;
 use persp_core::{
-    Attributes, ClipMesh, Fragments, InterpMode, RasterOptions, Resolution, barycentric_derivatives, interpolate_with_derivatives,
+    Attributes, ClipMesh, Fragments, InterpMode, RasterOptions, Resolution, gl_layout::gl_rast_into, interpolate_with_derivatives,
     rasterize,
 };
 
@@ -101,18 +101,30 @@ fn random_soup_derivatives_match_central_differences() {
 }
 
 #[test]
-fn barycentric_derivatives_match_central_differences() {
-    // Unshared corners, each carrying the one-hot attribute of its place in its triangle: the
-    // interpolated attribute is the barycentrics themselves, so the reference differentiates
-    // the ray cast's barycentrics.
+fn rast_db_matches_central_differences() {
+    // Unshared corners, each carrying the one-hot attribute of its place in its triangle (first
+    // two places): the interpolated attribute is (b_0, b_1), nvdiffrast's (u, v), so the reference
+    // differentiates the ray cast's barycentrics. rast_db is bottom-up with Y up, so its rows are
+    // read back reversed and its dY negated to compare per +1 row downward.
     let mut rng = Rng::new(12);
     let (pos, tri) = random_soup(&mut rng, 80, 1.25);
     assert!(tri.iter().enumerate().all(|(t, c)| *c == [0, 1, 2].map(|k| (3 * t + k) as u32)));
-    let attr: Vec<f32> = (0..pos.len()).flat_map(|v| [0, 1, 2].map(|k| (v % 3 == k) as u32 as f32)).collect();
+    let attr: Vec<f32> = (0..pos.len()).flat_map(|v| [0, 1].map(|k| (v % 3 == k) as u32 as f32)).collect();
     let res = Resolution::new(120, 150).unwrap();
     let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), res, &RasterOptions::default()).unwrap();
-    let (d_dx, d_dy) = barycentric_derivatives(frags.view(), Some(2)).unwrap();
-    let s = check_against("barycentric_derivatives", &frags, &pos, &tri, &attr, 3, (&d_dx, &d_dy));
+    let (mut rast, mut db) = (vec![[0.0f32; 4]; res.pixels()], vec![[0.0f32; 4]; res.pixels()]);
+    gl_rast_into(frags.view(), &frags.depth, 0, &mut rast, Some(&mut db), Some(2)).unwrap();
+    let (mut d_dx, mut d_dy) = (vec![0.0f32; 2 * res.pixels()], vec![0.0f32; 2 * res.pixels()]);
+    for (row, col) in all_pixels(res) {
+        let (p, gl) = (row * res.width() + col, (res.height() - 1 - row) * res.width() + col);
+        for k in 0..2 {
+            (d_dx[2 * p + k], d_dy[2 * p + k]) = (db[gl][2 * k], -db[gl][2 * k + 1]);
+        }
+        let t = frags.tri_id[p];
+        let want = if t < 0 { [0.0; 4] } else { [frags.bary[p][0], frags.bary[p][1], frags.depth[p], (t + 1) as f32] };
+        assert_eq!(rast[gl], want, "rast at row {row}, column {col}");
+    }
+    let s = check_against("rast_db", &frags, &pos, &tri, &attr, 2, (&d_dx, &d_dy));
     assert!(s.compared > 5_000);
 }
 

@@ -3,8 +3,9 @@
 //! one call to one dtype (float64 if any input is, else float32); the core checks sizes again.
 
 use numpy::{Element, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use persp_core::gl_layout::RowOrder;
 use persp_core::grad::Real;
-use persp_core::{FragmentGrads, FragmentsRef, InterpMode, InterpolateGrads, VertexIndex};
+use persp_core::{FragmentGrads, FragmentsRef, InterpMode, InterpolateGrads, UpstreamGrads, VertexIndex};
 use pyo3::prelude::*;
 
 use crate::convert::{Indices, rows, to_numpy, with_index_rows};
@@ -19,7 +20,7 @@ pub enum Floats<'py> {
 }
 
 /// An element type the bindings take, with its arm of [`Floats`].
-trait Float: Real + Element + bytemuck::Pod {
+pub(crate) trait Float: Real + Element + bytemuck::Pod {
     fn pick<'a, 'py>(f: &'a Floats<'py>) -> Option<&'a PyReadonlyArrayDyn<'py, Self>>;
 }
 
@@ -42,20 +43,21 @@ impl Float for f64 {
 }
 
 /// `arr` as a flat slice of `T` (the dtype every float input of the call has).
-fn flat<'a, T: Float>(arr: &'a Floats<'_>, arg: &str) -> PyResult<&'a [T]> {
+pub(crate) fn flat<'a, T: Float>(arr: &'a Floats<'_>, arg: &str) -> PyResult<&'a [T]> {
     let a = T::pick(arr).ok_or_else(|| errors::value(arg, "expected the dtype of the call's other float arrays"))?;
     a.as_slice().map_err(|_| errors::not_contiguous(arg))
 }
 
-fn flat3<'a, T: Float>(arr: &'a Floats<'_>, arg: &str) -> PyResult<&'a [[T; 3]]> {
+/// `arr` as pixels of `K` values (an `(H, W, K)` array).
+pub(crate) fn pixels_of<'a, T: Float, const K: usize>(arr: &'a Floats<'_>, arg: &str) -> PyResult<&'a [[T; K]]> {
     let v = flat::<T>(arr, arg)?;
-    if v.len() % 3 != 0 {
-        return Err(errors::value(arg, "expected an (H, W, 3) array"));
+    if v.len() % K != 0 {
+        return Err(errors::value(arg, format!("expected an (H, W, {K}) array")));
     }
     Ok(bytemuck::cast_slice(v))
 }
 
-fn is_f64(arr: &Floats<'_>) -> bool {
+pub(crate) fn is_f64(arr: &Floats<'_>) -> bool {
     matches!(arr, Floats::F64(_))
 }
 
@@ -96,23 +98,35 @@ fn raster_grads<T: Float>(
     threads: Option<usize>,
 ) -> PyResult<Vec<[f64; 4]>> {
     let grads = FragmentGrads::<T> {
-        bary: bary.as_ref().map(|a| flat3(a, "grad_bary")).transpose()?,
+        bary: bary.as_ref().map(|a| pixels_of(a, "grad_bary")).transpose()?,
         depth: depth.as_ref().map(|a| flat(a, "grad_depth")).transpose()?,
         w: w.as_ref().map(|a| flat(a, "grad_w")).transpose()?,
-        dbary_dx: dx.as_ref().map(|a| flat3(a, "grad_dbary_dx")).transpose()?,
-        dbary_dy: dy.as_ref().map(|a| flat3(a, "grad_dbary_dy")).transpose()?,
+        dbary_dx: dx.as_ref().map(|a| pixels_of(a, "grad_dbary_dx")).transpose()?,
+        dbary_dy: dy.as_ref().map(|a| pixels_of(a, "grad_dbary_dy")).transpose()?,
     };
-    fn run<T: Float, I: VertexIndex + Sync>(
+    positions_grad(py, view, pos, tri, &grads, threads)
+}
+
+/// `rasterize_backward` of `view` with the GIL released, upstream gradients read from `grads`.
+pub(crate) fn positions_grad<G: UpstreamGrads>(
+    py: Python<'_>,
+    view: FragmentsRef,
+    pos: &[[f32; 4]],
+    tri: &Indices<'_>,
+    grads: &G,
+    threads: Option<usize>,
+) -> PyResult<Vec<[f64; 4]>> {
+    fn run<G: UpstreamGrads, I: VertexIndex + Sync>(
         py: Python<'_>,
         view: FragmentsRef,
         pos: &[[f32; 4]],
         tri: &[[I; 3]],
-        grads: &FragmentGrads<T>,
+        grads: &G,
         threads: Option<usize>,
     ) -> PyResult<Vec<[f64; 4]>> {
         py.detach(|| persp_core::rasterize_backward(view, pos, tri, grads, threads)).map_err(to_py)
     }
-    with_index_rows!(tri, "tri", 3, |t| run(py, view, pos, t, &grads, threads))
+    with_index_rows!(tri, "tri", 3, |t| run(py, view, pos, t, grads, threads))
 }
 
 #[pyfunction]
@@ -139,7 +153,16 @@ pub fn interpolate_backward<'py>(
     }
     let (vertices, channels) = (shape[0], shape[1]);
     let wide = is_f64(&attr);
-    let args = InterpArgs { grad_out: &grad_out, attr: &attr, channels, d_dx: grad_d_dx.as_ref(), d_dy: grad_d_dy.as_ref(), mode, threads };
+    let args = InterpArgs {
+        grad_out: &grad_out,
+        attr: &attr,
+        channels,
+        d_dx: grad_d_dx.as_ref(),
+        d_dy: grad_d_dy.as_ref(),
+        mode,
+        rows: RowOrder::TopDown,
+        threads,
+    };
     let g =
         Fragments::with_view(&frags, "frags", |view| if wide { args.run::<f64>(py, view, &tri) } else { args.run::<f32>(py, view, &tri) })?;
     let res = Fragments::res_of(&frags, "frags")?;
@@ -152,23 +175,27 @@ pub fn interpolate_backward<'py>(
     Ok((attr, bary, dx, dy).into_pyobject(py)?.into_any())
 }
 
-struct InterpArgs<'a, 'py> {
-    grad_out: &'a Floats<'py>,
-    attr: &'a Floats<'py>,
-    channels: usize,
-    d_dx: Option<&'a Floats<'py>>,
-    d_dy: Option<&'a Floats<'py>>,
-    mode: InterpMode,
-    threads: Option<usize>,
+/// The arguments of an `interpolate_backward` call, of either dtype.
+pub(crate) struct InterpArgs<'a, 'py> {
+    pub grad_out: &'a Floats<'py>,
+    pub attr: &'a Floats<'py>,
+    pub channels: usize,
+    pub d_dx: Option<&'a Floats<'py>>,
+    pub d_dy: Option<&'a Floats<'py>>,
+    pub mode: InterpMode,
+    /// The row order of the upstream gradients.
+    pub rows: RowOrder,
+    pub threads: Option<usize>,
 }
 
 impl InterpArgs<'_, '_> {
-    fn run<T: Float>(&self, py: Python<'_>, view: FragmentsRef, tri: &Indices<'_>) -> PyResult<persp_core::InterpolatedGrads> {
+    pub(crate) fn run<T: Float>(&self, py: Python<'_>, view: FragmentsRef, tri: &Indices<'_>) -> PyResult<persp_core::InterpolatedGrads> {
         let attr = flat::<T>(self.attr, "attr")?;
         let grads = InterpolateGrads::<T> {
             out: flat(self.grad_out, "grad_out")?,
             d_dx: self.d_dx.map(|a| flat(a, "grad_d_dx")).transpose()?,
             d_dy: self.d_dy.map(|a| flat(a, "grad_d_dy")).transpose()?,
+            rows: self.rows,
         };
         let (channels, mode, threads) = (self.channels, self.mode, self.threads);
         with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_backward(view, t, attr, channels, mode, &grads, threads)))

@@ -108,20 +108,7 @@ fn with_derivatives<'py>(
     Ok((array(out.values)?, array(out.d_dx)?, array(out.d_dy)?).into_pyobject(py)?.into_any())
 }
 
-/// `(d_dx, d_dy)`, each `(H, W, 3)` float32: the derivatives of `frags.bary` per +1 column and
-/// per +1 row (`persp_core::barycentric_derivatives`), for `persp.torch`'s `rast_db`.
-#[pyfunction]
-#[pyo3(signature = (frags, threads))]
-pub fn barycentric_derivatives<'py>(py: Python<'py>, frags: Bound<'py, Fragments>, threads: Option<usize>) -> PyResult<Bound<'py, PyAny>> {
-    Fragments::with_view(&frags, "frags", |view| {
-        let (d_dx, d_dy) = py.detach(|| persp_core::barycentric_derivatives(view, threads)).map_err(to_py)?;
-        let shape = (view.res.height(), view.res.width(), 3);
-        Ok((to_numpy(py, shape, d_dx)?, to_numpy(py, shape, d_dy)?).into_pyobject(py)?.into_any())
-    })
-}
-
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(interpolate, m)?)?;
-    m.add_function(wrap_pyfunction!(barycentric_derivatives, m)?)?;
     Ok(())
 }

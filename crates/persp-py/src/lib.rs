@@ -9,6 +9,7 @@
 //! | [`texture`] | `persp_core::texture` |
 //! | [`texture_grad`] | `persp_core::grad::texture`: `texture_backward` |
 //! | [`grad`] | `persp_core::grad`: `rasterize_backward`, `interpolate_backward` |
+//! | [`gl_layout`] | `persp_core::gl_layout`: nvdiffrast's `rast`/`rast_db` and the backward passes in that layout |
 //! | [`lines`] | `persp_core::lines` |
 //! | [`antialias`] | `persp_core::antialias`: `Topology`, `antialias`, `antialias_backward` |
 //! | [`camera`] | the camera model |
@@ -23,6 +24,7 @@ mod camera;
 mod convert;
 mod errors;
 mod fragments;
+mod gl_layout;
 mod grad;
 mod interpolate;
 mod io;
@@ -45,6 +47,7 @@ fn _persp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     texture::register(m)?;
     texture_grad::register(m)?;
     grad::register(m)?;
+    gl_layout::register(m)?;
     antialias::register(m)?;
     io::register(m)?;
     tools::register(m)?;

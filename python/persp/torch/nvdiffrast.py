@@ -33,7 +33,7 @@ import torch
 import persp
 
 from .. import _convert
-from .._persp import barycentric_derivatives
+from .._persp import gl_interpolate_backward, gl_rast, gl_rasterize_backward
 from .. import batch as _batch_rules
 from . import _ops
 from ._tensors import array, find, float_dtype, keep, np_dtype, on_cpu, tensor, threads
@@ -51,8 +51,10 @@ _MAX_ID = 1 << 24  # triangle_id + 1 is exact in float32 up to here
 
 class RasterizeCPUContext:
     """The rasterizer context ``rasterize`` takes first. persp keeps no state in it: it exists
-    so that nvdiffrast code runs unchanged. ``device``, ``output_db`` and ``mode`` are accepted
-    and ignored (persp always computes ``rast_db``).
+    so that nvdiffrast code runs unchanged. ``device`` and ``mode`` are accepted and ignored;
+    ``output_db=False`` makes ``rasterize`` skip ``rast_db`` and return it empty, (B, H, W, 0),
+    as nvdiffrast's OpenGL context does (then ``interpolate`` and ``texture`` get no
+    derivatives from it).
 
     >>> import persp.torch as dr
     >>> isinstance(dr.RasterizeCudaContext(), dr.RasterizeCPUContext)
@@ -129,58 +131,57 @@ def _indices(tri: Tensor, name: str = "tri") -> np.ndarray:
 # --- rasterize ---
 
 
-def _rasterize_impl(pos: Tensor, tri: Tensor, resolution: Sequence[int], ranges: Optional[Tensor]) -> Tuple[Tensor, Tensor]:
+def _rasterize_impl(
+    pos: Tensor, tri: Tensor, resolution: Sequence[int], ranges: Optional[Tensor], with_db: bool = True
+) -> Tuple[Tensor, Tensor]:
     height, width = _convert.resolution(tuple(resolution))
     pos_np, tri_np = array(pos, "pos"), _indices(tri)
     ranges_np = None if ranges is None else _indices(ranges, "ranges")
     if len(tri_np) >= _MAX_ID:
         raise ValueError(f"tri: {len(tri_np)} triangles; nvdiffrast's layout stores triangle_id + 1 as a float32, exact below {_MAX_ID}")
-    dtype = np.float64 if pos.dtype == torch.float64 else np.float32
     if ranges_np is None and pos_np.ndim != 3:
         raise ValueError(f"pos: expected a (B, N, 4) tensor in instanced mode (or (N, 4) with ranges), got shape {tuple(pos.shape)}")
     batch = persp.rasterize(pos_np, tri_np, (height, width), ranges=ranges_np, threads=threads())
-    rast = np.zeros((len(batch), height, width, 4), dtype)
-    rast_db = np.zeros((len(batch), height, width, 4), dtype)
-    gbufs = []
-    for b in range(len(batch)):
-        frags, first = batch[b], 0 if ranges_np is None else int(ranges_np[b, 0])
-        covered = frags.tri_id >= 0
-        out, db = rast[b, ::-1], rast_db[b, ::-1]  # views, rows top-down
-        out[..., 0:2] = frags.bary[..., 0:2]  # 0 where empty
-        np.copyto(out[..., 2], frags.depth, where=covered)
-        out[..., 3] = frags.tri_id + 1  # 0 where empty
-        if first:
-            out[..., 3] += np.where(covered, first, 0)
-        d_dx, d_dy = barycentric_derivatives(frags, threads())
-        db[..., 0::2] = d_dx[..., 0:2]
-        np.negative(d_dy[..., 0:2], out=db[..., 1::2])
-        gbufs.append(_GBuffer(frags, b, batch.triangles(tri_np, b), first))
+    images = [batch[b] for b in range(len(batch))]
+    firsts = [0] * len(images) if ranges_np is None else [int(first) for first in ranges_np[:, 0]]
+    rast, rast_db = gl_rast(images, firsts, with_db, threads())
+    if pos.dtype == torch.float64:
+        rast, rast_db = rast.astype(np.float64), rast_db.astype(np.float64)
+    gbufs = [_GBuffer(frags, b, batch.triangles(tri_np, b), first) for b, (frags, first) in enumerate(zip(images, firsts))]
     return keep(rast, _Rasterized(batch, gbufs, tri_np)), torch.from_numpy(rast_db)
 
 
-def _rasterize_fake(pos: Tensor, tri: Tensor, resolution: Sequence[int], ranges: Optional[Tensor]) -> Tuple[Tensor, Tensor]:
+def _rasterize_fake(
+    pos: Tensor, tri: Tensor, resolution: Sequence[int], ranges: Optional[Tensor], with_db: bool = True
+) -> Tuple[Tensor, Tensor]:
     batch = pos.shape[0] if ranges is None else ranges.shape[0]
-    shape = (batch, resolution[0], resolution[1], 4)
-    return pos.new_empty(shape), pos.new_empty(shape)
+    shape = (batch, resolution[0], resolution[1])
+    return pos.new_empty(shape + (4,)), pos.new_empty(shape + (4 if with_db else 0,))
+
+
+def _same_dtype(*arrays: Optional[np.ndarray]) -> List[Optional[np.ndarray]]:
+    """``arrays`` as one dtype, float64 if any is (persp's rule), each contiguous; None stays None."""
+    wide = any(a is not None and a.dtype == np.float64 for a in arrays)
+    dtype = np.float64 if wide else np.float32
+    return [None if a is None else np.ascontiguousarray(a, dtype) for a in arrays]
 
 
 def _rasterize_bwd_impl(grad_rast: Optional[Tensor], grad_db: Optional[Tensor], pos: Tensor, rast: Tensor) -> Tensor:
     r = find(rast, "rast", "rasterize")
-    shape = tuple(rast.shape[:3])
-    g_bary = g_depth = g_dx = g_dy = None
-    if grad_rast is not None:
-        g = array(grad_rast, "grad_rast")[:, ::-1]  # rows top-down
-        g_bary, g_depth = np.zeros(shape + (3,), g.dtype), np.ascontiguousarray(g[..., 2])
-        g_bary[..., :2] = g[..., :2]
-    if grad_db is not None:
-        d = array(grad_db, "grad_db")[:, ::-1]
-        g_dx, g_dy = np.zeros(shape + (3,), d.dtype), np.zeros(shape + (3,), d.dtype)
-        g_dx[..., :2] = d[..., 0::2]
-        np.negative(d[..., 1::2], out=g_dy[..., :2])
-    if g_bary is None and g_dx is None:
+    if grad_db is not None and grad_db.shape[-1] == 0:
+        grad_db = None  # the context computes no rast_db
+    if grad_rast is None and grad_db is None:
         return torch.zeros_like(pos)
-    g_pos = persp.rasterize_backward(r.batch, array(pos, "pos"), r.tri, g_bary, g_depth, None, g_dx, g_dy, threads=threads())
-    return tensor(g_pos, pos.dtype)
+    pos_np = array(pos, "pos")
+    g_rast, g_db, pos_cast = _same_dtype(array(grad_rast, "grad_rast"), array(grad_db, "grad_db"), pos_np)
+    pos32 = np.ascontiguousarray(pos_np, np.float32)
+    parts = []
+    for gb in r.images:
+        b = gb.index
+        p = pos32[b] if pos32.ndim == 3 else pos32
+        g = gl_rasterize_backward(gb.frags, p, gb.tri, None if g_rast is None else g_rast[b], None if g_db is None else g_db[b], threads())
+        parts.append(g if pos_cast.dtype == np.float64 else g.astype(np.float32))
+    return tensor(_batch_rules.combine(parts, pos_np.ndim != 3), pos.dtype)
 
 
 def _rasterize_bwd_fake(grad_rast: Optional[Tensor], grad_db: Optional[Tensor], pos: Tensor, rast: Tensor) -> Tensor:
@@ -191,12 +192,13 @@ _rasterize_bwd = _ops.kernel("nv_rasterize_backward", _rasterize_bwd_impl, _rast
 
 
 def _rasterize_setup(ctx: Any, inputs: tuple, output: Any) -> None:
+    ctx.set_materialize_grads(False)  # an unused rast_db's gradient stays None, not a zero image to read
     ctx.save_for_backward(inputs[0], output[0])
 
 
 def _rasterize_backward(ctx: Any, grad_rast: Optional[Tensor], grad_db: Optional[Tensor]) -> tuple:
     pos, rast = ctx.saved_tensors
-    return _rasterize_bwd(grad_rast, grad_db, pos, rast), None, None, None
+    return _rasterize_bwd(grad_rast, grad_db, pos, rast), None, None, None, None
 
 
 _rasterize_op = _ops.define("nv_rasterize", _rasterize_impl, _rasterize_fake, _rasterize_setup, _rasterize_backward)
@@ -235,7 +237,7 @@ def rasterize(
     if not isinstance(glctx, RasterizeCPUContext):
         raise TypeError(f"glctx: expected a persp.torch.RasterizeCPUContext, got {type(glctx).__name__}")
     on_cpu(pos=pos, tri=tri, ranges=ranges)
-    rast, rast_db = _rasterize_op(pos, tri, [int(r) for r in resolution], ranges)
+    rast, rast_db = _rasterize_op(pos, tri, [int(r) for r in resolution], ranges, bool(glctx.output_db))
     return rast, (rast_db if grad_db else rast_db.detach())
 
 
@@ -281,35 +283,34 @@ def _interp_bwd_impl(
     gbufs = find(rast, "rast", "rasterize").images
     attr_np = _attr(attr, len(gbufs))
     shape = tuple(rast.shape[:3])
-    grad_rast, grad_db = np.zeros(shape + (4,), np_dtype(rast)), np.zeros(shape + (4,), np_dtype(rast))
-    grad_attr = []
-    for gb, a in zip(gbufs, attr_np):
+    out_np, da_np = array(grad_out, "grad_out"), array(grad_da, "grad_da") if diff else None
+    wide_rast = rast.dtype == torch.float64
+    grad_attr, grad_rast, grad_db = [], [], []
+    for gb, a in zip(gbufs, attr_np):  # upstream gradients stay bottom-up: the core reads them so
         b = gb.index
-        g_out = np.zeros(shape[1:] + (a.shape[-1],), a.dtype) if grad_out is None else _flip(array(grad_out[b], "grad_out"))
+        g_out = np.zeros(shape[1:] + (a.shape[-1],), a.dtype) if out_np is None else out_np[b]
         g_dx = g_dy = None
-        if diff and grad_da is not None:
-            d = _flip(array(grad_da[b], "grad_da"))
-            g_dx, g_dy = np.zeros_like(g_out), np.zeros_like(g_out)
+        if da_np is not None:
+            g_dx, g_dy = np.zeros(g_out.shape, da_np.dtype), np.zeros(g_out.shape, da_np.dtype)
             for i, ch in enumerate(diff):  # a channel listed twice in diff_attrs sums
-                g_dx[..., ch] += d[..., 2 * i]
-                g_dy[..., ch] -= d[..., 2 * i + 1]  # per row down = -(per Y up)
-        g = persp.interpolate_backward(g_out, gb.frags, a, gb.tri, grad_d_dx=g_dx, grad_d_dy=g_dy, threads=threads())
-        grad_attr.append(g.grad_attr)
-        # u, v are b0, b1 with b2 = 1 - u - v; per Y up = -(per row down).
-        gb0, gb1, gb2 = (g.grad_bary[..., k] for k in range(3))
-        grad_rast[b, ::-1, :, 0], grad_rast[b, ::-1, :, 1] = gb0 - gb2, gb1 - gb2
-        if g.grad_dbary_dx is not None:
-            dx, dy = g.grad_dbary_dx, g.grad_dbary_dy
-            grad_db[b, ::-1] = np.stack([dx[..., 0] - dx[..., 2], dy[..., 2] - dy[..., 0], dx[..., 1] - dx[..., 2], dy[..., 2] - dy[..., 1]], -1)
+                g_dx[..., ch] += da_np[b, ..., 2 * i]
+                g_dy[..., ch] -= da_np[b, ..., 2 * i + 1]  # per row down = -(per Y up)
+        g_out, g_dx, g_dy, a = _same_dtype(g_out, g_dx, g_dy, a)
+        g_attr, g_rast, g_db = gl_interpolate_backward(g_out, gb.frags, a, gb.tri, g_dx, g_dy, wide_rast, threads())
+        grad_attr.append(g_attr if a.dtype == np.float64 else g_attr.astype(np.float32))
+        grad_rast.append(g_rast)
+        grad_db.append(g_db)
     a_shape = tuple(attr.shape)
     g_attr = _gradient_of(grad_attr, a_shape if len(a_shape) == 3 else (1,) + a_shape).reshape(a_shape)
-    return tensor(g_attr, attr.dtype), tensor(grad_rast, rast.dtype), tensor(grad_db, rast.dtype)
+    g_db = np.zeros((0,), np_dtype(rast)) if grad_db[0] is None else _batch_rules.stack(grad_db)
+    return tensor(g_attr, attr.dtype), torch.from_numpy(_batch_rules.stack(grad_rast)), torch.from_numpy(g_db)
 
 
 def _interp_bwd_fake(
     grad_out: Optional[Tensor], grad_da: Optional[Tensor], attr: Tensor, rast: Tensor, diff: Sequence[int]
 ) -> Tuple[Tensor, Tensor, Tensor]:
-    return torch.empty_like(attr), torch.empty_like(rast), torch.empty_like(rast)
+    db_shape = tuple(rast.shape) if diff and grad_da is not None else (0,)
+    return torch.empty_like(attr), torch.empty_like(rast), rast.new_empty(db_shape)
 
 
 _interp_bwd = _ops.kernel("nv_interpolate_backward", _interp_bwd_impl, _interp_bwd_fake)
@@ -317,6 +318,7 @@ _interp_bwd = _ops.kernel("nv_interpolate_backward", _interp_bwd_impl, _interp_b
 
 def _interp_setup(ctx: Any, inputs: tuple, output: Any) -> None:
     attr, rast, _, rast_db, diff = inputs
+    ctx.set_materialize_grads(False)  # an unused out_da's gradient stays None
     ctx.save_for_backward(attr, rast)
     ctx.diff, ctx.with_db = list(diff), rast_db is not None
 
@@ -324,7 +326,7 @@ def _interp_setup(ctx: Any, inputs: tuple, output: Any) -> None:
 def _interp_backward(ctx: Any, grad_out: Optional[Tensor], grad_da: Optional[Tensor]) -> tuple:
     attr, rast = ctx.saved_tensors
     g_attr, g_rast, g_db = _interp_bwd(grad_out, grad_da, attr, rast, ctx.diff)
-    return g_attr, g_rast, None, (g_db if ctx.with_db else None), None
+    return g_attr, g_rast, None, (g_db if ctx.with_db and g_db.numel() else None), None
 
 
 _interp_op = _ops.define("nv_interpolate", _interp_impl, _interp_fake, _interp_setup, _interp_backward)

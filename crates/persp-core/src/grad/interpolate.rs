@@ -21,6 +21,7 @@ use std::ops::Range;
 use crate::derivatives::perspective_gradients;
 use crate::error::{Error, Result};
 use crate::fragments::{FragmentsRef, id_runs};
+use crate::gl_layout::RowOrder;
 use crate::grad::accumulate::{Partial, UNIT_ROWS, per_triangle, row_units};
 use crate::grad::{FirstBad, Real, check_pixels};
 use crate::input::VertexIndex;
@@ -36,6 +37,8 @@ pub struct InterpolateGrads<'a, T> {
     pub d_dx: Option<&'a [T]>,
     /// Of the derivatives per +1 row (downward).
     pub d_dy: Option<&'a [T]>,
+    /// The order of these images' rows (bottom-up: nvdiffrast's layout, read in place).
+    pub rows: RowOrder,
 }
 
 /// What `interpolate_backward` gives, in f64.
@@ -139,12 +142,13 @@ struct Pass<'a, T> {
 
 impl<T: Real> Pass<'_, T> {
     fn unit(&self, mut unit: Unit, partial: &mut Partial) {
-        let (width, c) = (self.frags.res.width(), self.channels);
+        let (height, width, c) = (self.frags.res.height(), self.frags.res.width(), self.channels);
         let first = unit.rows.start * width;
         // The run's three corners' attributes, as f64, gathered once per run of pixels.
         let mut corner_attr = vec![0.0f64; 3 * c];
         for row in unit.rows.clone() {
             let base = row * width;
+            let upstream_base = self.grads.rows.row(row, height) * width;
             let mut planes: Option<(u32, Option<WeightPlanes>)> = None;
             for (t, cols) in id_runs(&self.frags.tri_id[base..base + width], 0..width) {
                 if t == -1 {
@@ -171,8 +175,8 @@ impl<T: Real> Pass<'_, T> {
                 }
                 let vertex_w = if self.mode == InterpMode::Affine { self.frags.triangles.vertex_w(t).map(f64::from) } else { [0.0; 3] };
                 for col in cols {
-                    let p = base + col;
-                    let g = &self.grads.out[p * c..][..c];
+                    let (p, q) = (base + col, upstream_base + col);
+                    let g = &self.grads.out[q * c..][..c];
                     let a_dot = |g: &[T]| corner_dots(&corner_attr, g);
                     match self.mode {
                         InterpMode::Flat => add_scaled(&mut slot[..c], 1.0, g),
@@ -199,14 +203,14 @@ impl<T: Real> Pass<'_, T> {
                     let Some((_, Some(planes))) = planes.as_ref().filter(|_| derivatives) else { continue };
                     let wg = perspective_gradients(planes, row, col);
                     if let (Some(gdx), Some(dst)) = (self.grads.d_dx, unit.dx.as_deref_mut()) {
-                        let g = &gdx[p * c..][..c];
+                        let g = &gdx[q * c..][..c];
                         for k in 0..3 {
                             add_scaled(&mut slot[k * c..(k + 1) * c], wg.dx[k], g);
                         }
                         dst[p - first] = a_dot(g);
                     }
                     if let (Some(gdy), Some(dst)) = (self.grads.d_dy, unit.dy.as_deref_mut()) {
-                        let g = &gdy[p * c..][..c];
+                        let g = &gdy[q * c..][..c];
                         for k in 0..3 {
                             add_scaled(&mut slot[k * c..(k + 1) * c], wg.dy[k], g);
                         }

@@ -23,7 +23,7 @@ pub mod rasterize;
 pub mod texture;
 
 pub use interpolate::{InterpolateGrads, InterpolatedGrads, interpolate_backward};
-pub use rasterize::{FragmentGrads, rasterize_backward};
+pub use rasterize::{FragmentGrads, PixelGrads, UpstreamGrads, rasterize_backward};
 pub use texture::{TextureGradients, texture_backward};
 
 use crate::error::{Error, Result};

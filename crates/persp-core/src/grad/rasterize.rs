@@ -47,6 +47,48 @@ impl<T> Default for FragmentGrads<'_, T> {
     }
 }
 
+/// One pixel's upstream gradients, widened to `f64`; `None` is zero.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PixelGrads {
+    pub bary: Option<[f64; 3]>,
+    pub depth: Option<f64>,
+    pub w: Option<f64>,
+    pub dbary_dx: Option<[f64; 3]>,
+    pub dbary_dy: Option<[f64; 3]>,
+}
+
+/// Where [`rasterize_backward`] reads the upstream gradients: [`FragmentGrads`] (the G-buffer's
+/// layout) or [`GlRastGrads`](crate::gl_layout::GlRastGrads) (nvdiffrast's), read in place.
+pub trait UpstreamGrads: Sync {
+    /// Checks the sizes against `frags` (errors name the argument).
+    fn check(&self, frags: &FragmentsRef) -> Result<()>;
+    /// The gradients of the pixel at G-buffer `row` and `col` (of `height` x `width`).
+    fn at(&self, row: usize, col: usize, height: usize, width: usize) -> PixelGrads;
+}
+
+impl<T: Real> UpstreamGrads for FragmentGrads<'_, T> {
+    fn check(&self, frags: &FragmentsRef) -> Result<()> {
+        self.bary.map_or(Ok(()), |v| check_pixels("grad_bary", v.len() * 3, 3, frags))?;
+        self.depth.map_or(Ok(()), |v| check_pixels("grad_depth", v.len(), 1, frags))?;
+        self.w.map_or(Ok(()), |v| check_pixels("grad_w", v.len(), 1, frags))?;
+        self.dbary_dx.map_or(Ok(()), |v| check_pixels("grad_dbary_dx", v.len() * 3, 3, frags))?;
+        self.dbary_dy.map_or(Ok(()), |v| check_pixels("grad_dbary_dy", v.len() * 3, 3, frags))
+    }
+
+    #[inline(always)]
+    fn at(&self, row: usize, col: usize, _height: usize, width: usize) -> PixelGrads {
+        let p = row * width + col;
+        let load3 = |v: Option<&[[T; 3]]>| v.map(|v| v[p].map(T::to_f64));
+        PixelGrads {
+            bary: load3(self.bary),
+            depth: self.depth.map(|v| v[p].to_f64()),
+            w: self.w.map(|v| v[p].to_f64()),
+            dbary_dx: load3(self.dbary_dx),
+            dbary_dy: load3(self.dbary_dy),
+        }
+    }
+}
+
 /// The gradient of the loss with respect to every clip-space vertex coordinate `(x, y, z, w)`,
 /// `pos.len()` rows, in f64. `pos` and `tri` must be the arrays `frags` were rasterized from
 /// (checked against the copy the fragments keep). The same bits for every `threads`.
@@ -66,21 +108,17 @@ impl<T> Default for FragmentGrads<'_, T> {
 /// assert!((weighted - covered).abs() < 1e-9);
 /// # Ok::<(), persp_core::Error>(())
 /// ```
-pub fn rasterize_backward<T: Real, I: VertexIndex>(
+pub fn rasterize_backward<G: UpstreamGrads, I: VertexIndex>(
     frags: FragmentsRef,
     pos: &[[f32; 4]],
     tri: &[[I; 3]],
-    grads: &FragmentGrads<T>,
+    grads: &G,
     threads: Option<usize>,
 ) -> Result<Vec<[f64; 4]>> {
     check_positions(&frags, pos)?;
     let tri = rasterized_tri(&frags, tri, pos.len())?;
     let g = grads;
-    g.bary.map_or(Ok(()), |v| check_pixels("grad_bary", v.len() * 3, 3, &frags))?;
-    g.depth.map_or(Ok(()), |v| check_pixels("grad_depth", v.len(), 1, &frags))?;
-    g.w.map_or(Ok(()), |v| check_pixels("grad_w", v.len(), 1, &frags))?;
-    g.dbary_dx.map_or(Ok(()), |v| check_pixels("grad_dbary_dx", v.len() * 3, 3, &frags))?;
-    g.dbary_dy.map_or(Ok(()), |v| check_pixels("grad_dbary_dy", v.len() * 3, 3, &frags))?;
+    g.check(&frags)?;
     let pool = threads::pool(threads::thread_count(threads)?)?;
     let (bad_id, not_triangle) = (FirstBad::new(), FirstBad::new());
     let width = frags.res.width();
@@ -136,15 +174,15 @@ struct Run {
 }
 
 /// Adds row `row`'s pixels to `partial` (module doc); reports bad ids and non-triangle pixels.
-fn backward_row<T: Real>(
+fn backward_row<G: UpstreamGrads>(
     frags: &FragmentsRef,
-    g: &FragmentGrads<T>,
+    g: &G,
     row: usize,
     partial: &mut Partial,
     bad_id: &FirstBad,
     not_triangle: &FirstBad,
 ) {
-    let width = frags.res.width();
+    let (height, width) = (frags.res.height(), frags.res.width());
     let base = row * width;
     let mut cached: Option<Run> = None;
     for (t, cols) in id_runs(&frags.tri_id[base..base + width], 0..width) {
@@ -169,14 +207,9 @@ fn backward_row<T: Real>(
         let slot = partial.slot(t);
         let row_part = run.planes.q.map(|p| p.row_part(row as f64));
         for col in cols {
-            pixel(run, g, base + col, col as f64, row_part, slot);
+            pixel(run, &g.at(row, col, height, width), col as f64, row_part, slot);
         }
     }
-}
-
-#[inline(always)]
-fn load3<T: Real>(v: Option<&[[T; 3]]>, p: usize) -> Option<[f64; 3]> {
-    v.map(|v| v[p].map(T::to_f64))
 }
 
 #[inline(always)]
@@ -186,17 +219,17 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 /// One pixel's contribution: `slot[4k..4k+3] += H_k`, `slot[4k+3] += g_depth q_k`.
 #[inline(always)]
-fn pixel<T: Real>(run: &Run, g: &FragmentGrads<T>, p: usize, col: f64, row_part: [f64; 3], slot: &mut [f64]) {
+fn pixel(run: &Run, g: &PixelGrads, col: f64, row_part: [f64; 3], slot: &mut [f64]) {
     let planes = &run.planes.q;
     let q = [0, 1, 2].map(|i| planes[i].at(col, row_part[i]));
     let s = q[0] + q[1] + q[2];
     let b = q.map(|q| q / s);
-    let mut g_b = load3(g.bary, p).unwrap_or([0.0; 3]);
+    let mut g_b = g.bary.unwrap_or([0.0; 3]);
     let mut g_s = 0.0;
     // The derivative terms, per axis: d_i = (slope_i - b_i A) / S.
     let mut g_slopes = [[0.0f64; 3]; 2];
     for (axis, upstream) in [g.dbary_dx, g.dbary_dy].into_iter().enumerate() {
-        let Some(g_d) = load3(upstream, p) else { continue };
+        let Some(g_d) = upstream else { continue };
         let slope = [0, 1, 2].map(|i| if axis == 0 { planes[i].a } else { planes[i].b });
         let a = run.slope_sums[axis];
         let d = [0, 1, 2].map(|i| (slope[i] - b[i] * a) / s);
@@ -209,15 +242,14 @@ fn pixel<T: Real>(run: &Run, g: &FragmentGrads<T>, p: usize, col: f64, row_part:
     }
     let g_b_b = dot(g_b, b);
     let mut g_q = [0, 1, 2].map(|i| (g_b[i] - g_b_b) / s + g_s);
-    if let Some(depth) = g.depth {
-        let g_depth = depth[p].to_f64();
+    if let Some(g_depth) = g.depth {
         for k in 0..3 {
             g_q[k] += g_depth * run.z[k];
             slot[4 * k + 3] += g_depth * q[k];
         }
     }
-    if let Some(w) = g.w {
-        let g_w = w[p].to_f64() / (s * s);
+    if let Some(g_w) = g.w {
+        let g_w = g_w / (s * s);
         for g_q in &mut g_q {
             *g_q -= g_w;
         }

@@ -209,6 +209,34 @@ def test_identical_bytes_at_every_thread_count_and_run():
             assert gc.tobytes() == ref_gc.tobytes() and gp.tobytes() == ref_gp.tobytes()
 
 
+def test_bottom_up_rows_are_the_flipped_top_down_call():
+    """rows="bottom_up" (OpenGL's row order, read and written in place) gives the bytes of a
+    top-down call with every image flipped around it; interpolate too."""
+    shape = (77, 101)  # not a multiple of the 16-row bands
+    pos, tri = sphere_scene(shape)
+    frags = persp.rasterize(pos, tri, shape)
+    rng = np.random.default_rng(3)
+    color = rng.random(shape + (3,)).astype(np.float32)
+    grad = rng.normal(size=shape + (3,)).astype(np.float32)
+    flip = lambda a: np.ascontiguousarray(a[::-1])  # noqa: E731
+    out = persp.antialias(color, frags, pos, tri)
+    assert np.any(out != color)
+    assert persp.antialias(flip(color), frags, pos, tri, rows="bottom_up").tobytes() == flip(out).tobytes()
+    gc, gp = persp.antialias_backward(grad, color, frags, pos, tri)
+    gc_up, gp_up = persp.antialias_backward(flip(grad), flip(color), frags, pos, tri, rows="bottom_up")
+    assert np.count_nonzero(gp) > 20 and gc_up.tobytes() == flip(gc).tobytes() and gp_up.tobytes() == gp.tobytes()
+    attr = rng.random((len(pos), 2)).astype(np.float32)
+    values = persp.interpolate(attr, frags, tri)
+    assert persp.interpolate(attr, frags, tri, rows="bottom_up").tobytes() == flip(values).tobytes()
+    target = np.full_like(values, 7.0)
+    persp.interpolate(attr, frags, tri, out=target, rows="bottom_up")
+    assert target.tobytes() == flip(values).tobytes()
+    with pytest.raises(ValueError, match="rows"):
+        persp.interpolate(attr, frags, tri, derivatives=True, rows="bottom_up")
+    with pytest.raises(ValueError, match="rows"):
+        persp.antialias(color, frags, pos, tri, rows="sideways")
+
+
 def test_only_silhouettes_blend_on_a_closed_mesh():
     # The sphere's interior edges are no silhouettes (the fold test): with a different colour per
     # triangle, only pixels next to the outline change. (Coarse triangles: the method examines the

@@ -70,6 +70,9 @@ def test_look_at_matches_glu():
     assert np.allclose(cam.view_matrix, view, atol=1e-12)
     assert np.allclose(cam.clip_from_world((100, 200)), proj @ view, atol=1e-12)
     assert np.allclose(cam.eye, eye) and np.allclose(cam.forward, f)
+    # The repr reads as Python: numbers and None, not Rust's Some(...).
+    assert repr(cam).endswith("near=0.5, far=20)"), repr(cam)
+    assert repr(persp.Camera.look_at(eye)).endswith("near=None, far=None)")
 
 
 def test_project_takes_meshes_and_fits_depth_planes():

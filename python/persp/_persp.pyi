@@ -93,6 +93,7 @@ def interpolate(
     simd: bool,
     out: Optional[npt.NDArray[np.float32]],
     derivatives: bool,
+    rows: str,
 ) -> Any: ...
 
 
@@ -380,6 +381,7 @@ def antialias(
     pos: npt.NDArray[np.floating[Any]],
     tri: npt.NDArray[np.integer[Any]],
     topology: Optional[Topology],
+    rows: str,
     threads: Optional[int],
 ) -> npt.NDArray[np.floating[Any]]: ...
 def antialias_backward(
@@ -389,5 +391,6 @@ def antialias_backward(
     pos: npt.NDArray[np.floating[Any]],
     tri: npt.NDArray[np.integer[Any]],
     topology: Optional[Topology],
+    rows: str,
     threads: Optional[int],
 ) -> Tuple[npt.NDArray[np.floating[Any]], npt.NDArray[np.floating[Any]]]: ...

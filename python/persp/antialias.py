@@ -105,6 +105,10 @@ def _common(frags: Any, topology: Any) -> Any:
     return topology._native
 
 
+def _rows(rows: str) -> str:
+    return _convert.choice(rows, "rows", ("top_down", "bottom_up"))
+
+
 def _batch_topology(frags: FragmentsBatch, tri: Any, topology: Optional[Topology]) -> Tuple[np.ndarray, list]:
     """The checked ``tri`` and each image's topology: an instanced batch shares one (built once
     if None); with ranges, each range has its own (built per image; a given one is refused)."""
@@ -124,6 +128,7 @@ def antialias(
     tri: Any,
     topology: Optional[Topology] = None,
     *,
+    rows: str = "top_down",
     threads: Optional[int] = None,
 ) -> np.ndarray:
     """Antialias a shaded image at its silhouette edges.
@@ -136,6 +141,9 @@ def antialias(
             at full precision for the edges, if it rounds to the float32 values rasterized).
         tri: the (M, 3) triangles given to ``rasterize``.
         topology: ``Topology(tri)``, to reuse across calls (built per call if None).
+        rows: the row order of ``color`` and of the result: "top_down" (persp's, as ``frags``)
+            or "bottom_up" (OpenGL's framebuffer order): read and written in place, the same
+            values as flipping the rows around a top-down call.
         threads: as in ``rasterize``; the output is the same bytes for every count.
 
     Returns:
@@ -150,12 +158,13 @@ def antialias(
         colors = batch.per_image(color, frags, "color")
         return batch.stack([
             antialias(colors[b], frags[b], batch.image_arg(pos, b, frags, "pos", 3), frags.triangles(tri, b), topologies[b],
-                      threads=threads)
+                      rows=rows, threads=threads)
             for b in range(len(frags))
         ])
     native_topology = _common(frags, topology)
     color, flat = _color(color, "color")
-    out = _antialias(color, frags, _pos(pos), _convert.index_rows(tri, "tri", 3), native_topology, _convert.threads(threads))
+    out = _antialias(color, frags, _pos(pos), _convert.index_rows(tri, "tri", 3), native_topology, _rows(rows),
+                     _convert.threads(threads))
     return out[:, :, 0] if flat else out
 
 
@@ -167,13 +176,15 @@ def antialias_backward(
     tri: Any,
     topology: Optional[Topology] = None,
     *,
+    rows: str = "top_down",
     threads: Optional[int] = None,
 ) -> Tuple[np.ndarray, np.ndarray]:
     """The gradients of ``sum(grad_out * antialias(color, frags, pos, tri))``.
 
     Args:
         grad_out: the upstream gradient, shaped like ``color``. NaN or infinity propagates.
-        color, frags, pos, tri, topology, threads: as in ``antialias``.
+        color, frags, pos, tri, topology, rows, threads: as in ``antialias`` (``rows`` is also
+            the row order of ``grad_out`` and ``grad_color``).
 
     Returns:
         ``(grad_color, grad_pos)``: ``grad_color`` shaped like ``color`` (float64 if ``color`` or
@@ -188,7 +199,7 @@ def antialias_backward(
         grads, colors = batch.per_image(grad_out, frags, "grad_out"), batch.per_image(color, frags, "color")
         parts = [
             antialias_backward(grads[b], colors[b], frags[b], batch.image_arg(pos, b, frags, "pos", 3), frags.triangles(tri, b),
-                               topologies[b], threads=threads)
+                               topologies[b], rows=rows, threads=threads)
             for b in range(len(frags))
         ]
         grad_color, grad_pos = zip(*parts)
@@ -201,6 +212,6 @@ def antialias_backward(
     if grad_arr.shape != color_arr.shape:
         raise ValueError(f"grad_out: expected the shape of color {np.shape(color)}, got {np.shape(grad_out)}")
     grad_color, grad_pos = _antialias_backward(
-        grad_arr, color_arr, frags, _pos(pos), _convert.index_rows(tri, "tri", 3), native_topology, _convert.threads(threads)
+        grad_arr, color_arr, frags, _pos(pos), _convert.index_rows(tri, "tri", 3), native_topology, _rows(rows), _convert.threads(threads)
     )
     return (grad_color[:, :, 0] if flat_c else grad_color), grad_pos

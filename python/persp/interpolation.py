@@ -39,6 +39,7 @@ def interpolate(
     simd: bool = True,
     out: Optional[np.ndarray] = None,
     derivatives: bool = False,
+    rows: str = "top_down",
 ) -> Union[np.ndarray, Interpolated]:
     """Interpolate per-vertex attributes over a G-buffer.
 
@@ -56,6 +57,9 @@ def interpolate(
         out: a float32 C-contiguous array of the result's shape to write into (every value is
             written), so that repeated frames reuse memory; it is returned (as ``values`` with
             ``derivatives``).
+        rows: the row order of the result: "top_down" (persp's, as ``frags``) or "bottom_up"
+            (OpenGL's framebuffer order, written in place: the same values as flipping the rows
+            of a top-down result); derivatives only top-down.
         derivatives: also return the analytic screen-space derivatives: an :class:`Interpolated`
             ``(values, d_dx, d_dy)``, each of the same shape; ``d_dx`` per pixel to the right,
             ``d_dy`` per pixel *down* (one image row; GLSL's ``dFdy`` is ``-d_dy``). Zero for
@@ -81,7 +85,7 @@ def interpolate(
         tri = _convert.index_rows(tri, "tri", 3)
         parts = [
             interpolate(batch.image_arg(attr, b, frags, "attr", 3), frags[b], frags.triangles(tri, b), mode,
-                        threads=threads, simd=simd, derivatives=derivatives)
+                        threads=threads, simd=simd, derivatives=derivatives, rows=rows)
             for b in range(len(frags))
         ]
         if derivatives:
@@ -102,14 +106,14 @@ def interpolate(
             raise ValueError(f"out: expected an (H, W, C) array, got shape {out.shape}")
     threads = _convert.threads(threads)
     if derivatives:
-        values, d_dx, d_dy = _interpolate(attr, frags, tri, mode, threads, bool(simd), None, True)
+        values, d_dx, d_dy = _interpolate(attr, frags, tri, mode, threads, bool(simd), None, True, rows)
         if target is not None:
             if target.shape != values.shape:
                 raise ValueError(f"out: expected a float32 array of shape {values.shape}, got {out.shape}")
             target[...] = values
         squeeze = (lambda v: v[..., 0]) if one_channel else (lambda v: v)
         return Interpolated(squeeze(values) if out is None else out, squeeze(d_dx), squeeze(d_dy))
-    values = _interpolate(attr, frags, tri, mode, threads, bool(simd), target, False)
+    values = _interpolate(attr, frags, tri, mode, threads, bool(simd), target, False, rows)
     if out is not None:
         return out
     return values[..., 0] if one_channel else values

@@ -19,6 +19,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::fragments::{FragmentsRef, id_runs};
+use crate::gl_layout::RowOrder;
 use crate::input::VertexIndex;
 use crate::setup::ClippedPiece;
 #[cfg(all(target_arch = "x86_64", feature = "simd"))]
@@ -99,7 +100,7 @@ pub fn interpolate<I: VertexIndex>(
     exec: impl Into<Execution>,
 ) -> Result<Vec<f32>> {
     let mut out = zeroed_output(frags.res.pixels(), attr.channels)?;
-    run(frags, tri, attr, mode, exec.into(), &mut out, Stores::Cached, StreamPattern::StagedRows)?;
+    run(frags, tri, attr, mode, exec.into(), &mut out, Stores::Cached, StreamPattern::StagedRows, RowOrder::TopDown)?;
     Ok(out)
 }
 
@@ -115,7 +116,21 @@ pub fn interpolate_into<I: VertexIndex>(
     exec: impl Into<Execution>,
     out: &mut [f32],
 ) -> Result<()> {
-    run(frags, tri, attr, mode, exec.into(), out, Stores::Streaming, StreamPattern::for_this_cpu())
+    run(frags, tri, attr, mode, exec.into(), out, Stores::Streaming, StreamPattern::for_this_cpu(), RowOrder::TopDown)
+}
+
+/// [`interpolate`] into `out` with its rows in the order `rows` (every value written, with
+/// ordinary stores): bottom-up is nvdiffrast's layout, written in place rather than flipped after.
+pub fn interpolate_rows_into<I: VertexIndex>(
+    frags: FragmentsRef,
+    tri: &[[I; 3]],
+    attr: Attributes,
+    mode: InterpMode,
+    exec: impl Into<Execution>,
+    out: &mut [f32],
+    rows: RowOrder,
+) -> Result<()> {
+    run(frags, tri, attr, mode, exec.into(), out, Stores::Cached, StreamPattern::StagedRows, rows)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -128,7 +143,9 @@ fn run<I: VertexIndex>(
     out: &mut [f32],
     stores: Stores,
     pattern: StreamPattern,
+    image_rows: RowOrder,
 ) -> Result<()> {
+    debug_assert!(stores == Stores::Cached || image_rows == RowOrder::TopDown, "the streaming writers write top-down");
     let tri = frags.rasterized_triangles("attr", tri, attr.vertices())?;
     let (width, c) = (frags.res.width(), attr.channels);
     if out.len() != frags.res.pixels() * c {
@@ -150,7 +167,10 @@ fn run<I: VertexIndex>(
     #[cfg(not(all(target_arch = "x86_64", feature = "simd")))]
     let _ = pattern; // the in-place writer is SSE code
     pool.install(|| match stores {
-        Stores::Cached => out.par_chunks_mut(width * c).enumerate().for_each(|(row, dst)| report(row, rows.fill(row, 0..width, dst))),
+        Stores::Cached => out.par_chunks_mut(width * c).enumerate().for_each(|(i, dst)| {
+            let row = image_rows.row(i, frags.res.height());
+            report(row, rows.fill(row, 0..width, dst))
+        }),
         #[cfg(all(target_arch = "x86_64", feature = "simd"))]
         Stores::Streaming if exec.simd && pattern == StreamPattern::InPlace && c == 4 && (out.as_ptr() as usize).is_multiple_of(16) => {
             out.par_chunks_mut(width * c).enumerate().for_each(|(row, dst)| report(row, rows.stream_row4(row, dst)));
@@ -394,7 +414,8 @@ mod tests {
                 for pattern in [StreamPattern::StagedRows, StreamPattern::InPlace] {
                     let mut reused = vec![f32::NAN; fresh.len()];
                     assert!((reused.as_ptr() as usize).is_multiple_of(16), "the in-place path needs 16-byte alignment");
-                    run(frags.view(), &tri, attr, mode, Some(2).into(), &mut reused, Stores::Streaming, pattern).unwrap();
+                    run(frags.view(), &tri, attr, mode, Some(2).into(), &mut reused, Stores::Streaming, pattern, RowOrder::TopDown)
+                        .unwrap();
                     let same = reused.iter().zip(&fresh).all(|(a, b)| a.to_bits() == b.to_bits());
                     assert!(same, "{c} channels, {mode:?}, {pattern:?}");
                 }
@@ -407,8 +428,18 @@ mod tests {
         let attr = Attributes::new(&values, 4).unwrap();
         for pattern in [StreamPattern::StagedRows, StreamPattern::InPlace] {
             let mut out = vec![0.0f32; res.pixels() * 4];
-            let e = run(bad.view(), &tri, attr, InterpMode::Perspective, Execution::default(), &mut out, Stores::Streaming, pattern)
-                .unwrap_err();
+            let e = run(
+                bad.view(),
+                &tri,
+                attr,
+                InterpMode::Perspective,
+                Execution::default(),
+                &mut out,
+                Stores::Streaming,
+                pattern,
+                RowOrder::TopDown,
+            )
+            .unwrap_err();
             assert!(matches!(e, Error::IndexOutOfRange { element: 1234, .. }), "{pattern:?}: {e}");
         }
     }

@@ -63,7 +63,7 @@ pub use grad::{
     rasterize_backward, texture_backward,
 };
 pub use input::{ClipMesh, CullMode, Resolution, VertexIndex};
-pub use interpolate::{Attributes, InterpMode, interpolate, interpolate_into};
+pub use interpolate::{Attributes, InterpMode, interpolate, interpolate_into, interpolate_rows_into};
 pub use lines::{
     ClipSegments, LineOptions, PointOptions, draw_wireframe, mesh_edges, rasterize_lines, rasterize_lines_into, rasterize_lines_over,
     rasterize_points, rasterize_points_into, rasterize_points_over,

@@ -6,6 +6,7 @@ mod common;
 
 use common::*;
 use persp_core::antialias::{Silhouettes, Topology, antialias, antialias_backward};
+use persp_core::gl_layout::RowOrder;
 use persp_core::*;
 
 /// Clip space (w = 1) of pixel-index coordinates `(X, Y)` (pixel `(r, c)`'s centre is `(c, r)`).
@@ -19,7 +20,7 @@ fn to_f32(pos: &[[f64; 4]]) -> Vec<[f32; 4]> {
 }
 
 fn input<'a, P>(frags: &'a Fragments, pos: &'a [[P; 4]], tri: &'a [[u32; 3]]) -> Silhouettes<'a, P, u32> {
-    Silhouettes { frags: frags.view(), depth: &frags.depth, pos, tri, topology: None }
+    Silhouettes { frags: frags.view(), depth: &frags.depth, pos, tri, topology: None, image_rows: RowOrder::TopDown }
 }
 
 /// A quad of two triangles (a shared diagonal) from far outside the image up to a straight edge at
@@ -159,6 +160,32 @@ fn identical_bytes_for_every_thread_count() {
             assert!(g.color.iter().zip(&reference.color).all(|(a, b)| a.to_bits() == b.to_bits()), "{threads} threads: grad_color differs");
         }
     }
+}
+
+/// `image` (rows of `row_len` values) with its rows in reverse order.
+fn reversed_rows(image: &[f32], row_len: usize) -> Vec<f32> {
+    image.chunks(row_len).rev().flatten().copied().collect()
+}
+
+#[test]
+fn bottom_up_images_are_the_top_down_ones_with_their_rows_reversed() {
+    // A height that is not a multiple of the 16-row bands, so that bands of the two orders differ.
+    let res = Resolution::new(77, 91).unwrap();
+    let (pos, tri) = random_soup(&mut Rng::new(21), 300, 91.0 / 77.0);
+    let frags = render(&pos, &tri, res, CullMode::None, 2);
+    let row = 3 * res.width();
+    let color: Vec<f32> = smooth_image(res, 3, 8).iter().map(|&v| v as f32).collect();
+    let grad: Vec<f32> = smooth_image(res, 3, 9).iter().map(|&v| v as f32 - 0.5).collect();
+    let top = input(&frags, &pos, &tri);
+    let bottom = Silhouettes { image_rows: RowOrder::BottomUp, ..top };
+    let (out, flipped) = (antialias(top, &color, 3, Some(2)).unwrap(), antialias(bottom, &reversed_rows(&color, row), 3, Some(2)).unwrap());
+    assert!(out.iter().zip(&color).filter(|(a, b)| a != b).count() > 100);
+    assert_eq!(reversed_rows(&flipped, row), out);
+    let g = antialias_backward(top, &color, &grad, 3, Some(2)).unwrap();
+    let h = antialias_backward(bottom, &reversed_rows(&color, row), &reversed_rows(&grad, row), 3, Some(2)).unwrap();
+    assert!(g.pos.iter().filter(|p| p.iter().any(|&c| c != 0.0)).count() > 100);
+    assert_eq!(reversed_rows(&h.color, row), g.color);
+    assert_eq!(h.pos, g.pos);
 }
 
 #[test]

@@ -5,6 +5,7 @@ use persp_core::{
     Attributes, ClipMesh, CullMode, Fragments, FragmentsRef, GBufferMut, InterpMode, RasterOptions, Resolution, TriangleData,
     antialias::{Silhouettes, Topology, antialias_into},
     derivatives::interpolate_with_derivatives_into,
+    gl_layout::RowOrder,
     interpolate, interpolate_into,
     lines::{LineOptions, draw_wireframe},
     rasterize, rasterize_into,
@@ -414,7 +415,7 @@ fn antialias_straight(
             px[..c - 1].iter_mut().for_each(|v| *v *= a);
         }
     })?;
-    let input = Silhouettes { frags: *frags, depth, pos: clip, tri, topology: Some(topology) };
+    let input = Silhouettes { frags: *frags, depth, pos: clip, tri, topology: Some(topology), image_rows: RowOrder::TopDown };
     let mut out = buffers::f32s(pool, "image", pixels.len())?;
     antialias_into(input, &pixels, c, threads, &mut out)?;
     pool.give_f32(pixels);

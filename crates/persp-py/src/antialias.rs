@@ -4,12 +4,14 @@
 
 use numpy::{PyArray2, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
 use persp_core::antialias::{Real, Silhouettes};
+use persp_core::gl_layout::RowOrder;
 use persp_core::{FragmentsRef, VertexIndex};
 use pyo3::prelude::*;
 
 use crate::convert::{Indices, rows, to_numpy, with_index_rows};
 use crate::errors::{self, to_py};
 use crate::fragments::Fragments;
+use crate::gl_layout::row_order;
 
 /// The edge table of a triangle list (`persp_core::antialias::Topology`), built once.
 #[pyclass(frozen, name = "Topology", module = "persp._persp")]
@@ -72,6 +74,7 @@ fn vectors<'py, T: numpy::Element>(py: Python<'py>, values: Vec<[T; 4]>) -> PyRe
 
 /// Runs `f` on the borrowed inputs with the GIL released, after checking that the image of
 /// `shape` fits `frags`.
+#[allow(clippy::too_many_arguments)]
 fn with_input<'py, R: Send>(
     py: Python<'py>,
     frags: &Bound<'py, Fragments>,
@@ -79,6 +82,7 @@ fn with_input<'py, R: Send>(
     pos: &Positions<'py>,
     tri: &Indices<'py>,
     topology: Option<&Topology>,
+    image_rows: RowOrder,
     f: impl FnOnce(Input<'_>) -> persp_core::Result<R> + Send,
 ) -> PyResult<R> {
     let res = Fragments::res_of(frags, "frags")?;
@@ -97,7 +101,7 @@ fn with_input<'py, R: Send>(
         Indices::I64(t) => Tri::I64(rows::<i64, 3>(t, "tri")?),
     };
     let topology = topology.map(|t| &t.inner);
-    Fragments::with_view(frags, "frags", |view| py.detach(|| f(Input { view, depth, pos, tri, topology })).map_err(to_py))
+    Fragments::with_view(frags, "frags", |view| py.detach(|| f(Input { view, depth, pos, tri, topology, image_rows })).map_err(to_py))
 }
 
 enum Pos<'a> {
@@ -117,11 +121,12 @@ struct Input<'a> {
     pos: Pos<'a>,
     tri: Tri<'a>,
     topology: Option<&'a persp_core::antialias::Topology>,
+    image_rows: RowOrder,
 }
 
 impl<'a> Input<'a> {
     fn silhouettes<P, I: VertexIndex>(&self, pos: &'a [[P; 4]], tri: &'a [[I; 3]]) -> Silhouettes<'a, P, I> {
-        Silhouettes { frags: self.view, depth: self.depth, pos, tri, topology: self.topology }
+        Silhouettes { frags: self.view, depth: self.depth, pos, tri, topology: self.topology, image_rows: self.image_rows }
     }
 }
 
@@ -186,7 +191,8 @@ fn backward<C: Real>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (color, frags, pos, tri, topology, threads))]
+#[pyo3(signature = (color, frags, pos, tri, topology, rows, threads))]
+#[allow(clippy::too_many_arguments)]
 pub fn antialias<'py>(
     py: Python<'py>,
     color: Image<'py>,
@@ -194,25 +200,27 @@ pub fn antialias<'py>(
     pos: Positions<'py>,
     tri: Indices<'py>,
     topology: Option<PyRef<'py, Topology>>,
+    rows: &str,
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let topology = topology.as_deref();
+    let image_rows = row_order(rows)?;
     match &color {
         Image::F32(c) => {
             let (shape, values) = (dims(c), pixels(c, "color")?);
-            let out = with_input(py, &frags, shape, &pos, &tri, topology, |i| forward(i, values, shape.2, threads))?;
+            let out = with_input(py, &frags, shape, &pos, &tri, topology, image_rows, |i| forward(i, values, shape.2, threads))?;
             image(py, shape, out)
         }
         Image::F64(c) => {
             let (shape, values) = (dims(c), pixels(c, "color")?);
-            let out = with_input(py, &frags, shape, &pos, &tri, topology, |i| forward(i, values, shape.2, threads))?;
+            let out = with_input(py, &frags, shape, &pos, &tri, topology, image_rows, |i| forward(i, values, shape.2, threads))?;
             image(py, shape, out)
         }
     }
 }
 
 #[pyfunction]
-#[pyo3(signature = (grad_out, color, frags, pos, tri, topology, threads))]
+#[pyo3(signature = (grad_out, color, frags, pos, tri, topology, rows, threads))]
 #[allow(clippy::too_many_arguments)]
 pub fn antialias_backward<'py>(
     py: Python<'py>,
@@ -222,20 +230,22 @@ pub fn antialias_backward<'py>(
     pos: Positions<'py>,
     tri: Indices<'py>,
     topology: Option<PyRef<'py, Topology>>,
+    rows: &str,
     threads: Option<usize>,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let topology = topology.as_deref();
+    let image_rows = row_order(rows)?;
     let (grad_color, grad_pos) = match (&color, &grad_out) {
         (Image::F32(c), Image::F32(g)) => {
             let shape = same_shape(c, g)?;
             let (c, g) = (pixels(c, "color")?, pixels(g, "grad_out")?);
-            let (gc, gp) = with_input(py, &frags, shape, &pos, &tri, topology, |i| backward(i, c, g, shape.2, threads))?;
+            let (gc, gp) = with_input(py, &frags, shape, &pos, &tri, topology, image_rows, |i| backward(i, c, g, shape.2, threads))?;
             (image(py, shape, gc)?, gp)
         }
         (Image::F64(c), Image::F64(g)) => {
             let shape = same_shape(c, g)?;
             let (c, g) = (pixels(c, "color")?, pixels(g, "grad_out")?);
-            let (gc, gp) = with_input(py, &frags, shape, &pos, &tri, topology, |i| backward(i, c, g, shape.2, threads))?;
+            let (gc, gp) = with_input(py, &frags, shape, &pos, &tri, topology, image_rows, |i| backward(i, c, g, shape.2, threads))?;
             (image(py, shape, gc)?, gp)
         }
         _ => return Err(errors::value("grad_out", "expected the dtype of color")),

@@ -256,7 +256,8 @@ impl Camera {
 
     fn __repr__(&self) -> String {
         let e = self.eye();
-        format!("Camera({}, eye=({:.4}, {:.4}, {:.4}), near={:?}, far={:?})", self.kind(), e[0], e[1], e[2], self.near, self.far)
+        let py = |v: Option<f64>| v.map_or_else(|| "None".to_owned(), |v| format!("{v}"));
+        format!("Camera({}, eye=({:.4}, {:.4}, {:.4}), near={}, far={})", self.kind(), e[0], e[1], e[2], py(self.near), py(self.far))
     }
 }
 

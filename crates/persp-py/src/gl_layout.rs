@@ -13,6 +13,29 @@ use crate::fragments::Fragments;
 use crate::grad::{Float, Floats, InterpArgs, is_f64, pixels_of, positions_grad};
 use crate::pool::{lend, take};
 
+/// The row order named `rows`: "top_down" (persp's) or "bottom_up" (OpenGL's, nvdiffrast's).
+pub fn row_order(rows: &str) -> PyResult<RowOrder> {
+    match rows {
+        "top_down" => Ok(RowOrder::TopDown),
+        "bottom_up" => Ok(RowOrder::BottomUp),
+        _ => Err(errors::value("rows", format!("expected 'top_down' or 'bottom_up', got {rows:?}"))),
+    }
+}
+
+/// An output plane of `n` values to write every value of: a recycled one from the pool, else a
+/// new zeroed one (a `MemoryError` if it cannot be had).
+pub fn plane(n: usize) -> PyResult<Vec<f32>> {
+    if let Some(values) = take::<f32>(n) {
+        return Ok(values);
+    }
+    let mut values = Vec::new();
+    values
+        .try_reserve_exact(n)
+        .map_err(|_| pyo3::exceptions::PyMemoryError::new_err(format!("output: cannot allocate {n} float32 values")))?;
+    values.resize(n, 0.0);
+    Ok(values)
+}
+
 /// A `(B, H, W, C)` float32 array.
 type Images<'py> = Bound<'py, PyArray4<f32>>;
 
@@ -35,9 +58,8 @@ pub fn gl_rast<'py>(
     let res = Fragments::res_of(first, "images[0]")?;
     let (h, w, pixels) = (res.height(), res.width(), res.pixels());
     let batch = images.len();
-    let planes = |n: usize| take::<f32>(n).unwrap_or_else(|| vec![0.0; n]);
-    let mut rast = planes(batch * pixels * 4);
-    let mut db = planes(if with_db { batch * pixels * 4 } else { 0 });
+    let mut rast = plane(batch * pixels * 4)?;
+    let mut db = plane(if with_db { batch * pixels * 4 } else { 0 })?;
     for (b, (frags, &offset)) in images.iter().zip(&id_offsets).enumerate() {
         let arg = format!("images[{b}]");
         if Fragments::res_of(frags, &arg)? != res {

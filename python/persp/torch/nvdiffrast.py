@@ -117,11 +117,6 @@ def _gradient_of(parts: List[np.ndarray], shape: tuple) -> np.ndarray:
     return _batch_rules.combine(parts, shape[0] != len(parts)).reshape(shape)
 
 
-def _flip(a: np.ndarray) -> np.ndarray:
-    """Rows reversed (persp's top-down <-> nvdiffrast's bottom-up), contiguous."""
-    return np.ascontiguousarray(a[::-1])
-
-
 def _indices(tri: Tensor, name: str = "tri") -> np.ndarray:
     if not isinstance(tri, torch.Tensor) or tri.dtype.is_floating_point or tri.dtype.is_complex:
         raise TypeError(f"{name}: expected an integer tensor (int32), got {getattr(tri, 'dtype', type(tri).__name__)}")
@@ -258,17 +253,17 @@ def _interp_impl(attr: Tensor, rast: Tensor, tri: Tensor, rast_db: Optional[Tens
     gbufs = find(rast, "rast", "rasterize").images
     attr_np, dtype = _attr(attr, len(gbufs)), float_dtype(attr, rast)
     height, width = rast.shape[1:3]
-    out = np.zeros((len(gbufs), height, width, attr.shape[-1]), np.float32)
+    values = []
     out_da = np.zeros((len(gbufs), height, width, 2 * len(diff)), np.float32)
     for gb, a in zip(gbufs, attr_np):
         b, tri_el = gb.index, gb.tri
         if diff:
-            values, d_dx, d_dy = persp.interpolate(a, gb.frags, tri_el, threads=threads(), derivatives=True)
+            v, d_dx, d_dy = persp.interpolate(a, gb.frags, tri_el, threads=threads(), derivatives=True)
             out_da[b, ::-1, :, 0::2], out_da[b, ::-1, :, 1::2] = d_dx[..., list(diff)], -d_dy[..., list(diff)]
-        else:
-            values = persp.interpolate(a, gb.frags, tri_el, threads=threads())
-        out[b] = values[::-1]
-    return tensor(out, dtype), tensor(out_da, dtype)
+            values.append(v[::-1])
+        else:  # written bottom-up in place
+            values.append(persp.interpolate(a, gb.frags, tri_el, threads=threads(), rows="bottom_up"))
+    return tensor(_batch_rules.stack(values), dtype), tensor(out_da, dtype)
 
 
 def _interp_fake(attr: Tensor, rast: Tensor, tri: Tensor, rast_db: Optional[Tensor], diff: Sequence[int]) -> Tuple[Tensor, Tensor]:
@@ -584,12 +579,11 @@ def _aa_impl(color: Tensor, rast: Tensor, pos: Tensor, tri: Tensor, topology: in
     if color_np.ndim != 4 or color_np.shape[:3] != tuple(rast.shape[:3]):
         raise ValueError(f"color: expected shape {tuple(rast.shape[:3])} + (C,), got {tuple(color.shape)}")
     topologies = _topologies(gbufs, _resolve(topology))
-    out = np.empty_like(color_np)
+    images = []
     for gb, topo in zip(gbufs, topologies):
-        b = gb.index
-        p = pos_np[b] if pos_np.ndim == 3 else pos_np
-        out[b] = persp.antialias(_flip(color_np[b]), gb.frags, p, gb.tri, topo, threads=threads())[::-1]
-    return torch.from_numpy(out)
+        p = pos_np[gb.index] if pos_np.ndim == 3 else pos_np
+        images.append(persp.antialias(color_np[gb.index], gb.frags, p, gb.tri, topo, rows="bottom_up", threads=threads()))
+    return torch.from_numpy(_batch_rules.stack(images))
 
 
 def _aa_fake(color: Tensor, rast: Tensor, pos: Tensor, tri: Tensor, topology: int, boost: float) -> Tensor:
@@ -600,15 +594,15 @@ def _aa_bwd_impl(grad_out: Tensor, color: Tensor, rast: Tensor, pos: Tensor, top
     gbufs = find(rast, "rast", "rasterize").images
     color_np, pos_np = array(color, "color"), array(pos, "pos")
     g_np = array(grad_out, "grad_out")
-    g_color, g_pos = np.empty(color_np.shape, np.result_type(color_np, g_np)), []
+    g_color, g_pos = [], []
     for gb, topo in zip(gbufs, _topologies(gbufs, _resolve(topology))):
         b = gb.index
         p = pos_np[b] if pos_np.ndim == 3 else pos_np
-        gc, gp = persp.antialias_backward(_flip(g_np[b]), _flip(color_np[b]), gb.frags, p, gb.tri, topo, threads=threads())
-        g_color[b] = gc[::-1]
+        gc, gp = persp.antialias_backward(g_np[b], color_np[b], gb.frags, p, gb.tri, topo, rows="bottom_up", threads=threads())
+        g_color.append(gc)
         g_pos.append(gp)
     grad_pos = _batch_rules.combine(g_pos, pos_np.ndim != 3)
-    return tensor(g_color, color.dtype), tensor(grad_pos * boost, pos.dtype)
+    return tensor(_batch_rules.stack(g_color), color.dtype), tensor(grad_pos * boost, pos.dtype)
 
 
 def _aa_bwd_fake(grad_out: Tensor, color: Tensor, rast: Tensor, pos: Tensor, topology: int, boost: float) -> Tuple[Tensor, Tensor]:

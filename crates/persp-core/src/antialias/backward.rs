@@ -43,13 +43,15 @@ pub fn antialias_backward<C: Real, P: Real, I: VertexIndex>(
     let pool = threads::pool(threads::thread_count(threads)?)?;
     let width = scene.width;
     let mut grad_color = grad_out.to_vec();
+    let mut rows = scene.rows_of(&mut grad_color, channels);
     let contributions: Vec<Vec<(u32, [f64; 3])>> = pool.install(|| {
-        grad_color
-            .par_chunks_mut(BAND_ROWS * width * channels)
+        rows.par_chunks_mut(BAND_ROWS)
             .enumerate()
-            .map_init(<(BandHits, Vec<Seen>)>::default, |(hits, seen), (band, dst)| {
+            .map_init(<(BandHits, Vec<Seen>)>::default, |(hits, seen), (band, band_rows)| {
                 hits.fill(&scene, band * BAND_ROWS);
-                color_band(&scene, hits, seen, band * BAND_ROWS * width, grad_out, channels, dst);
+                for (r, dst) in band_rows.iter_mut().enumerate() {
+                    color_row(&scene, hits, seen, (band * BAND_ROWS + r) * width, grad_out, channels, dst);
+                }
                 position_band(&scene, hits, color, grad_out, channels)
             })
             .collect()
@@ -67,9 +69,9 @@ pub fn antialias_backward<C: Real, P: Real, I: VertexIndex>(
     Ok(AntialiasGrads { color: grad_color, pos })
 }
 
-/// The colour gradient of a band's pixels (`dst`, starting at pixel `first`); `seen` holds a
-/// pixel's pairs while its channels are summed (listed once per pixel, not once per channel).
-fn color_band<C: Real>(scene: &Scene, hits: &BandHits, seen: &mut Vec<Seen>, first: usize, grad_out: &[C], channels: usize, dst: &mut [C]) {
+/// The colour gradient of a row's pixels (`dst`, starting at G-buffer pixel `first`); `seen` holds
+/// a pixel's pairs while its channels are summed (listed once per pixel, not once per channel).
+fn color_row<C: Real>(scene: &Scene, hits: &BandHits, seen: &mut Vec<Seen>, first: usize, grad_out: &[C], channels: usize, dst: &mut [C]) {
     for (i, px) in dst.chunks_exact_mut(channels).enumerate() {
         let p = first + i;
         if !hits.any_around(p, scene.width) {
@@ -77,12 +79,12 @@ fn color_band<C: Real>(scene: &Scene, hits: &BandHits, seen: &mut Vec<Seen>, fir
         }
         seen.clear();
         seen.extend(hits.around(p, scene.width));
-        let own = &grad_out[p * channels..][..channels];
+        let own = &grad_out[scene.image_pixel(p) * channels..][..channels];
         // Each channel's sum is short (at most four terms): accumulated in place, in f64.
         for (ch, d) in px.iter_mut().enumerate() {
             let mut sum = own[ch].to_f64();
             for s in seen.iter() {
-                let target = if s.is_target() { own[ch] } else { grad_out[s.other * channels + ch] };
+                let target = if s.is_target() { own[ch] } else { grad_out[scene.image_pixel(s.other) * channels + ch] };
                 let sign = if s.is_a { -1.0 } else { 1.0 };
                 sum += sign * s.hit.alpha * target.to_f64();
             }
@@ -101,7 +103,10 @@ fn position_band<C: Real>(scene: &Scene, hits: &BandHits, color: &[C], grad_out:
         let q = scene.neighbour(p, axis);
         let (a, b) = if hit.a_first { (p, q) } else { (q, p) };
         let target = if hit.targets_a() { a } else { b };
-        let px = |pixel: usize| pixel * channels..(pixel + 1) * channels;
+        let px = |pixel: usize| {
+            let i = scene.image_pixel(pixel);
+            i * channels..(i + 1) * channels
+        };
         let along: f64 = color[px(b)]
             .iter()
             .zip(&color[px(a)])

@@ -29,6 +29,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::fragments::FragmentsRef;
+use crate::gl_layout::RowOrder;
 use crate::input::VertexIndex;
 
 pub use backward::{AntialiasGrads, antialias_backward};
@@ -74,6 +75,9 @@ pub struct Silhouettes<'a, P, I> {
     pub tri: &'a [[I; 3]],
     /// The edge table of `tri`, built per call if `None`.
     pub topology: Option<&'a Topology>,
+    /// The row order of the colour images and their gradients, read and written (the G-buffer's
+    /// rows are top-down; bottom-up is nvdiffrast's layout, read in place).
+    pub image_rows: RowOrder,
 }
 
 /// [`Silhouettes`] checked, with every vertex projected once.
@@ -89,12 +93,13 @@ pub(crate) struct Scene<'a> {
     /// `(c, r)`); unused where `w <= 0`.
     pub screen: Vec<[f64; 2]>,
     pub topology: Cow<'a, Topology>,
+    pub image_rows: RowOrder,
 }
 
 impl<'a> Scene<'a> {
     /// Checks `input` (every mismatch names its argument) and projects the vertices.
     pub fn new<P: Real, I: VertexIndex>(input: Silhouettes<'a, P, I>) -> Result<Self> {
-        let Silhouettes { frags, depth, pos, tri, topology } = input;
+        let Silhouettes { frags, depth, pos, tri, topology, image_rows } = input;
         let res = frags.res;
         let (width, height) = (res.width(), res.height());
         for (arg, len) in [("frags.tri_id", frags.tri_id.len()), ("frags.depth", depth.len())] {
@@ -138,7 +143,26 @@ impl<'a> Scene<'a> {
                 [px - 0.5, py - 0.5]
             })
             .collect();
-        Ok(Scene { width, height, tri_id: frags.tri_id, depth, tri, clip, screen, topology })
+        Ok(Scene { width, height, tri_id: frags.tri_id, depth, tri, clip, screen, topology, image_rows })
+    }
+
+    /// The index in the colour images of G-buffer pixel `p`.
+    #[inline]
+    pub fn image_pixel(&self, p: usize) -> usize {
+        match self.image_rows {
+            RowOrder::TopDown => p,
+            RowOrder::BottomUp => self.image_rows.row(p / self.width, self.height) * self.width + p % self.width,
+        }
+    }
+
+    /// `image`'s rows (`channels` values a pixel) in the G-buffer's order, so that bands of
+    /// G-buffer rows write the image in either row order.
+    pub fn rows_of<'i, C>(&self, image: &'i mut [C], channels: usize) -> Vec<&'i mut [C]> {
+        let mut rows: Vec<&mut [C]> = image.chunks_mut(self.width * channels).collect();
+        if self.image_rows == RowOrder::BottomUp {
+            rows.reverse();
+        }
+        rows
     }
 
     /// Checks that `values` holds `channels` values for every pixel (`arg` names it).

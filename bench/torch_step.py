@@ -5,6 +5,8 @@ Scenes: ``fit_cube`` (examples/fit_cube.py's cube, vertex colours) at 512 x 512,
 antialias -> loss -> backward`` (gradients of the positions and colours). Three ways:
 
 - ``nvdiffrast``: ``persp.torch``'s nvdiffrast layer (``dr.*``, bottom-up rows, ``rast_db``);
+- ``nvdiffrast, no rast_db``: the same with ``RasterizeGLContext(output_db=False)`` (nvdiffrast
+  always computes ``rast_db`` otherwise; the numpy floor does not);
 - ``native``: ``persp.torch.native`` (persp's layout);
 - ``numpy``: the same gradients from persp's numpy functions called directly (the floor).
 
@@ -94,8 +96,9 @@ def main() -> None:
     args = parser.parse_args()
     glctx = dr.RasterizeCPUContext()
     print(f"load average at start: {os.getloadavg()[0]:.2f}")
-    print("| scene | threads | nvdiffrast layer | native layer | numpy | nvdiffrast overhead | native overhead |")
-    print("|---|---|---|---|---|---|---|")
+    no_db = dr.RasterizeGLContext(output_db=False)
+    print("| scene | threads | nvdiffrast layer | nvdiffrast, no rast_db | native layer | numpy | nvdiffrast overhead | no rast_db overhead | native overhead |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name in args.scenes.split(","):
         pos, tri, colors, res = scene(name)
         target = np.zeros((res, res, 3), np.float32)
@@ -105,6 +108,7 @@ def main() -> None:
             torch.set_num_threads(threads)
             runs = {
                 "nvdiffrast": lambda: step_nvdiffrast(pos, tri, colors, res, torch.from_numpy(target)[None], glctx, topo_nv),
+                "no_db": lambda: step_nvdiffrast(pos, tri, colors, res, torch.from_numpy(target)[None], no_db, topo_nv),
                 "native": lambda: step_native(pos, tri, colors, res, torch.from_numpy(target), topo_np),
                 "numpy": lambda: step_numpy(pos, tri, colors, res, target, topo_np, threads),
             }
@@ -118,8 +122,9 @@ def main() -> None:
                     times[k].append(1e3 * (time.perf_counter() - start))
             med = {k: float(np.median(v)) for k, v in times.items()}
             cell = {k: f"{med[k]:.1f} [{min(v):.1f}-{max(v):.1f}]" for k, v in times.items()}
-            over = {k: f"{100 * (med[k] / med['numpy'] - 1):+.0f}%" for k in ("nvdiffrast", "native")}
-            print(f"| {name} | {threads} | {cell['nvdiffrast']} | {cell['native']} | {cell['numpy']} | {over['nvdiffrast']} | {over['native']} |")
+            over = {k: f"{100 * (med[k] / med['numpy'] - 1):+.0f}%" for k in ("nvdiffrast", "no_db", "native")}
+            print(f"| {name} | {threads} | {cell['nvdiffrast']} | {cell['no_db']} | {cell['native']} | {cell['numpy']} "
+                  f"| {over['nvdiffrast']} | {over['no_db']} | {over['native']} |")
     print(f"load average at end: {os.getloadavg()[0]:.2f}")
 
 

@@ -2,7 +2,7 @@
 //! G-buffers, and the two backward passes reading and writing that layout in place, for
 //! `persp.torch`'s nvdiffrast API (which would otherwise flip and repack every image in numpy).
 
-use numpy::{PyArray4, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray4, PyReadonlyArray2};
 use persp_core::gl_layout::{GlRastGrads, RowOrder, gl_rast_grads_into, gl_rast_into};
 use persp_core::{InterpMode, InterpolatedGrads};
 use pyo3::prelude::*;
@@ -130,26 +130,10 @@ pub fn gl_interpolate_backward<'py>(
     wide_rast: bool,
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let shape = match &attr {
-        Floats::F32(a) => a.shape().to_vec(),
-        Floats::F64(a) => a.shape().to_vec(),
-    };
-    if shape.len() != 2 {
-        return Err(errors::value("attr", format!("expected an (N, C) array, got shape {shape:?}")));
-    }
-    let wide = is_f64(&attr);
-    let args = InterpArgs {
-        grad_out: &grad_out,
-        attr: &attr,
-        channels: shape[1],
-        d_dx: grad_d_dx.as_ref(),
-        d_dy: grad_d_dy.as_ref(),
-        mode: InterpMode::Perspective,
-        rows: RowOrder::BottomUp,
-        threads,
-    };
-    let g =
-        Fragments::with_view(&frags, "frags", |view| if wide { args.run::<f64>(py, view, &tri) } else { args.run::<f32>(py, view, &tri) })?;
+    let args =
+        InterpArgs::new(&grad_out, &attr, grad_d_dx.as_ref(), grad_d_dy.as_ref(), InterpMode::Perspective, RowOrder::BottomUp, threads)?;
+    let (vertices, channels, wide) = (args.vertices, args.channels, is_f64(&attr));
+    let g = args.compute(py, &frags, &tri)?;
     let res = Fragments::res_of(&frags, "frags")?;
     let (rast, db) = match (wide, wide_rast) {
         (false, false) => rast_grads::<f32, f32>(py, &g, res, threads)?,
@@ -157,7 +141,7 @@ pub fn gl_interpolate_backward<'py>(
         (true, false) => rast_grads::<f64, f32>(py, &g, res, threads)?,
         (true, true) => rast_grads::<f64, f64>(py, &g, res, threads)?,
     };
-    let grad_attr = to_numpy(py, (shape[0], shape[1]), g.attr)?.into_any();
+    let grad_attr = to_numpy(py, (vertices, channels), g.attr)?.into_any();
     Ok((grad_attr, rast, db).into_pyobject(py)?.into_any())
 }
 

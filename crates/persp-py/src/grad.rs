@@ -144,27 +144,9 @@ pub fn interpolate_backward<'py>(
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let mode = mode.parse::<InterpMode>().map_err(to_py)?;
-    let shape = match &attr {
-        Floats::F32(a) => a.shape().to_vec(),
-        Floats::F64(a) => a.shape().to_vec(),
-    };
-    if shape.len() != 2 {
-        return Err(errors::value("attr", format!("expected an (N, C) array, got shape {shape:?}")));
-    }
-    let (vertices, channels) = (shape[0], shape[1]);
-    let wide = is_f64(&attr);
-    let args = InterpArgs {
-        grad_out: &grad_out,
-        attr: &attr,
-        channels,
-        d_dx: grad_d_dx.as_ref(),
-        d_dy: grad_d_dy.as_ref(),
-        mode,
-        rows: RowOrder::TopDown,
-        threads,
-    };
-    let g =
-        Fragments::with_view(&frags, "frags", |view| if wide { args.run::<f64>(py, view, &tri) } else { args.run::<f32>(py, view, &tri) })?;
+    let args = InterpArgs::new(&grad_out, &attr, grad_d_dx.as_ref(), grad_d_dy.as_ref(), mode, RowOrder::TopDown, threads)?;
+    let (vertices, channels) = (args.vertices, args.channels);
+    let g = args.compute(py, &frags, &tri)?;
     let res = Fragments::res_of(&frags, "frags")?;
     let (h, w) = (res.height(), res.width());
     let plane = |v: Vec<[f64; 3]>| -> PyResult<Bound<'py, PyAny>> { Ok(to_numpy(py, (h, w, 3), v.into_flattened())?.into_any()) };
@@ -177,19 +159,53 @@ pub fn interpolate_backward<'py>(
 
 /// The arguments of an `interpolate_backward` call, of either dtype.
 pub(crate) struct InterpArgs<'a, 'py> {
-    pub grad_out: &'a Floats<'py>,
-    pub attr: &'a Floats<'py>,
+    grad_out: &'a Floats<'py>,
+    attr: &'a Floats<'py>,
+    /// `attr`'s rows and columns.
+    pub vertices: usize,
     pub channels: usize,
-    pub d_dx: Option<&'a Floats<'py>>,
-    pub d_dy: Option<&'a Floats<'py>>,
-    pub mode: InterpMode,
+    d_dx: Option<&'a Floats<'py>>,
+    d_dy: Option<&'a Floats<'py>>,
+    mode: InterpMode,
     /// The row order of the upstream gradients.
-    pub rows: RowOrder,
-    pub threads: Option<usize>,
+    rows: RowOrder,
+    threads: Option<usize>,
 }
 
-impl InterpArgs<'_, '_> {
-    pub(crate) fn run<T: Float>(&self, py: Python<'_>, view: FragmentsRef, tri: &Indices<'_>) -> PyResult<persp_core::InterpolatedGrads> {
+impl<'a, 'py> InterpArgs<'a, 'py> {
+    /// The arguments, with `attr` checked to be an (N, C) array.
+    pub(crate) fn new(
+        grad_out: &'a Floats<'py>,
+        attr: &'a Floats<'py>,
+        d_dx: Option<&'a Floats<'py>>,
+        d_dy: Option<&'a Floats<'py>>,
+        mode: InterpMode,
+        rows: RowOrder,
+        threads: Option<usize>,
+    ) -> PyResult<Self> {
+        let shape = match attr {
+            Floats::F32(a) => a.shape().to_vec(),
+            Floats::F64(a) => a.shape().to_vec(),
+        };
+        if shape.len() != 2 {
+            return Err(errors::value("attr", format!("expected an (N, C) array, got shape {shape:?}")));
+        }
+        Ok(InterpArgs { grad_out, attr, vertices: shape[0], channels: shape[1], d_dx, d_dy, mode, rows, threads })
+    }
+
+    /// The core's gradients over `frags`, in `attr`'s dtype.
+    pub(crate) fn compute(
+        &self,
+        py: Python<'_>,
+        frags: &Bound<'_, Fragments>,
+        tri: &Indices<'_>,
+    ) -> PyResult<persp_core::InterpolatedGrads> {
+        Fragments::with_view(frags, "frags", |view| {
+            if is_f64(self.attr) { self.run::<f64>(py, view, tri) } else { self.run::<f32>(py, view, tri) }
+        })
+    }
+
+    fn run<T: Float>(&self, py: Python<'_>, view: FragmentsRef, tri: &Indices<'_>) -> PyResult<persp_core::InterpolatedGrads> {
         let attr = flat::<T>(self.attr, "attr")?;
         let grads = InterpolateGrads::<T> {
             out: flat(self.grad_out, "grad_out")?,

@@ -15,7 +15,8 @@
 //! [`sample`](mod@sample) is the sampling API, whose filters (`filter`) read levels through
 //! `level` and are compiled per sampler by `dispatch` (with `quads8`, eight AVX2 reads at a
 //! time, on x86_64), and [`gbuffer`] samples straight from the G-buffer (coordinates and
-//! derivatives computed per covered pixel, nothing in between written out).
+//! derivatives computed per covered pixel, nothing in between written out); `srgb` encodes
+//! linear light exactly without a `powf` per value.
 
 mod dispatch;
 mod filter;
@@ -26,6 +27,7 @@ pub mod mip;
 #[cfg(all(target_arch = "x86_64", feature = "simd"))]
 mod quads8;
 pub mod sample;
+mod srgb;
 pub mod wrap;
 
 pub use gbuffer::{texture_fragments, texture_fragments_into};
@@ -229,10 +231,12 @@ pub fn srgb_to_linear(c: f32) -> f32 {
     (if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }) as f32
 }
 
-/// Linear light to sRGB encoding, clamped to `[0, 1]` (for writing images).
+/// Linear light to sRGB encoding, clamped to `[0, 1]` (for writing images): `12.92 v` up to
+/// `0.0031308`, else `1.055 v^(1/2.4) - 0.055`, in `f64` rounded once, the power by a table
+/// that gives the same `f32` as `powf` (`srgb`: shading encodes millions of values a frame).
 pub fn linear_to_srgb(v: f32) -> f32 {
     let v = (v as f64).clamp(0.0, 1.0);
-    (if v <= 0.0031308 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 }) as f32
+    if v <= 0.0031308 { (12.92 * v) as f32 } else { srgb::encode_upper(v) }
 }
 
 fn decode_table(space: ColorSpace) -> [f32; 256] {

@@ -26,13 +26,23 @@ impl Seen {
 
 /// The crossings of the pairs touching rows `first_row..first_row + rows`: `right[i]` is the pair
 /// of the band's `i`-th pixel and its right neighbour, `down[i]` that of pixel `i - width` (from
-/// the row above the band) and the one below it.
+/// the row above the band) and the one below it. Each is a slot: 0 for no crossing, else 1 + the
+/// crossing's index in `hits` (most pairs have none, and a slot is a sixth of a crossing's size).
 #[derive(Default)]
 pub(crate) struct BandHits {
     first_row: usize,
     rows: usize,
-    right: Vec<Option<Hit>>,
-    down: Vec<Option<Hit>>,
+    right: Vec<u32>,
+    down: Vec<u32>,
+    hits: Vec<Hit>,
+}
+
+/// The slot of `hit`, pushed onto `hits` if there is one.
+fn slot(hits: &mut Vec<Hit>, hit: Option<Hit>) -> u32 {
+    hit.map_or(0, |h| {
+        hits.push(h);
+        hits.len() as u32
+    })
 }
 
 impl BandHits {
@@ -41,14 +51,33 @@ impl BandHits {
         let (width, height) = (scene.width, scene.height);
         let rows = BAND_ROWS.min(height - first_row);
         (self.first_row, self.rows) = (first_row, rows);
-        let start = first_row * width;
+        let hits = &mut self.hits;
+        hits.clear();
         self.right.clear();
-        self.right.extend((start..start + rows * width).map(|p| (p % width + 1 < width).then(|| scene.pair(p, Axis::Right)).flatten()));
+        for row in first_row..first_row + rows {
+            let start = row * width;
+            self.right.extend((start..start + width - 1).map(|p| slot(hits, scene.pair(p, Axis::Right))));
+            self.right.push(0);
+        }
         self.down.clear();
-        self.down.extend((start as isize - width as isize..(start + rows * width) as isize).map(|p| {
-            let has_pair = p >= 0 && (p as usize) + width < width * height;
-            has_pair.then(|| scene.pair(p as usize, Axis::Down)).flatten()
-        }));
+        if first_row == 0 {
+            self.down.resize(width, 0);
+        }
+        // Rows from the one above the band, each paired with the row below it if there is one.
+        for row in first_row.saturating_sub(1)..first_row + rows {
+            let start = row * width;
+            if row + 1 < height {
+                self.down.extend((start..start + width).map(|p| slot(hits, scene.pair(p, Axis::Down))));
+            } else {
+                self.down.resize(self.down.len() + width, 0);
+            }
+        }
+    }
+
+    /// The crossing in `slot`, if any.
+    #[inline]
+    fn hit(&self, slot: u32) -> Option<Hit> {
+        (slot != 0).then(|| self.hits[slot as usize - 1])
     }
 
     /// Whether pixel `p` (in the band) has a pair with a crossing: a cheap test that lets the
@@ -56,10 +85,10 @@ impl BandHits {
     #[inline]
     pub fn any_around(&self, p: usize, width: usize) -> bool {
         let i = p - self.first_row * width;
-        self.right[i].is_some()
-            || self.down[i + width].is_some()
-            || (!p.is_multiple_of(width) && self.right[i - 1].is_some())
-            || (p >= width && self.down[i].is_some())
+        self.right[i] != 0
+            || self.down[i + width] != 0
+            || (!p.is_multiple_of(width) && self.right[i - 1] != 0)
+            || (p >= width && self.down[i] != 0)
     }
 
     /// The pairs of pixel `p` (in the band) that have a crossing, in the fixed order right, down,
@@ -67,8 +96,8 @@ impl BandHits {
     pub fn around(&self, p: usize, width: usize) -> impl Iterator<Item = Seen> + '_ {
         let i = p - self.first_row * width;
         let col = p % width;
-        let first = |hit: Option<Hit>, other: usize| hit.map(|hit| Seen { hit, other, is_a: hit.a_first });
-        let second = |hit: Option<Hit>, other: usize| hit.map(|hit| Seen { hit, other, is_a: !hit.a_first });
+        let first = |slot: u32, other: usize| self.hit(slot).map(|hit| Seen { hit, other, is_a: hit.a_first });
+        let second = |slot: u32, other: usize| self.hit(slot).map(|hit| Seen { hit, other, is_a: !hit.a_first });
         [
             first(self.right[i], p + 1),
             first(self.down[i + width], p + width),
@@ -86,10 +115,10 @@ impl BandHits {
     pub fn for_each_owned(&self, width: usize, mut f: impl FnMut(usize, Axis, Hit)) {
         let start = self.first_row * width;
         for i in 0..self.rows * width {
-            if let Some(hit) = self.right[i] {
+            if let Some(hit) = self.hit(self.right[i]) {
                 f(start + i, Axis::Right, hit);
             }
-            if let Some(hit) = self.down[i + width] {
+            if let Some(hit) = self.hit(self.down[i + width]) {
                 f(start + i, Axis::Down, hit);
             }
         }

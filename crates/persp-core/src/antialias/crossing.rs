@@ -1,6 +1,8 @@
 //! Where a silhouette edge crosses the segment between two neighbouring pixel centres, and the
 //! derivative of that crossing with respect to the edge's clip-space vertices.
 
+use std::sync::atomic::Ordering;
+
 use super::Scene;
 
 /// The direction from a pixel to the neighbour it is paired with.
@@ -84,10 +86,16 @@ impl Scene<'_> {
             _ => (self.depth[p], ip) < (self.depth[q], iq),
         };
         let (a, t_a) = if a_first { (p, ip as u32) } else { (q, iq as u32) };
+        // Most triangles have no silhouette edge: their pairs end here.
+        let silhouettes = self.silhouette_edges(t_a);
+        if silhouettes == 0 {
+            return None;
+        }
         let frame = self.frame(a, axis, a_first);
         let mut best: Option<(f64, u8)> = None;
         for k in 0..3 {
-            if let Some(t) = self.crossing(&frame, t_a, k)
+            if silhouettes >> k & 1 == 1
+                && let Some(t) = self.crossing(&frame, t_a, k)
                 && best.is_none_or(|(b, _)| t > b)
             {
                 best = Some((t, k as u8));
@@ -123,16 +131,31 @@ impl Scene<'_> {
         Some([frame.local(self.screen[v1]), frame.local(self.screen[v2])])
     }
 
-    /// Where silhouette edge `k` of triangle `t` crosses the `xi` axis, if it is a candidate: its
-    /// endpoints straddle `eta = 0` (half-open, so an edge through a vertex counts once) and it
-    /// runs more across the pair than along it (`|d eta| >= |d xi|`, so each edge is met by the
-    /// pairs of one axis only).
+    /// Where edge `k` of triangle `t` (a silhouette edge) crosses the `xi` axis, if it is a
+    /// candidate: its endpoints straddle `eta = 0` (half-open, so an edge through a vertex counts
+    /// once) and it runs more across the pair than along it (`|d eta| >= |d xi|`, so each edge is
+    /// met by the pairs of one axis only).
     fn crossing(&self, frame: &Frame, t: u32, k: usize) -> Option<f64> {
         let [(x1, e1), (x2, e2)] = self.endpoints(frame, t, k)?;
-        if (e1 >= 0.0) == (e2 >= 0.0) || (e2 - e1).abs() < (x2 - x1).abs() || !self.is_silhouette(t, k) {
+        if (e1 >= 0.0) == (e2 >= 0.0) || (e2 - e1).abs() < (x2 - x1).abs() {
             return None;
         }
         Some((x1 * e2 - x2 * e1) / (e2 - e1))
+    }
+
+    /// Bit `k` set where edge `k` of triangle `t` is a silhouette ([`Scene::is_silhouette`]):
+    /// worked out the first time a pair asks for `t`, and kept for the image's other pairs, since
+    /// a triangle is the occluder of many (threads racing on one store the same value).
+    fn silhouette_edges(&self, t: u32) -> u8 {
+        const KNOWN: u8 = 1 << 3;
+        let cell = &self.silhouette_edges[t as usize];
+        let known = cell.load(Ordering::Relaxed);
+        if known & KNOWN != 0 {
+            return known & !KNOWN;
+        }
+        let edges = (0..3).fold(0, |m, k| m | u8::from(self.is_silhouette(t, k)) << k);
+        cell.store(edges | KNOWN, Ordering::Relaxed);
+        edges
     }
 
     /// Whether edge `k` of triangle `t` is a silhouette: it has one triangle; or two, and the

@@ -24,6 +24,7 @@ mod forward;
 mod topology;
 
 use std::borrow::Cow;
+use std::sync::atomic::AtomicU8;
 
 use rayon::prelude::*;
 
@@ -94,6 +95,9 @@ pub(crate) struct Scene<'a> {
     pub screen: Vec<[f64; 2]>,
     pub topology: Cow<'a, Topology>,
     pub image_rows: RowOrder,
+    /// Per triangle, which of its edges are silhouettes in this view, filled as pairs ask
+    /// (`Scene::silhouette_edges`).
+    pub silhouette_edges: Vec<AtomicU8>,
 }
 
 impl<'a> Scene<'a> {
@@ -143,7 +147,8 @@ impl<'a> Scene<'a> {
                 [px - 0.5, py - 0.5]
             })
             .collect();
-        Ok(Scene { width, height, tri_id: frags.tri_id, depth, tri, clip, screen, topology, image_rows })
+        let silhouette_edges = tri.iter().map(|_| AtomicU8::new(0)).collect();
+        Ok(Scene { width, height, tri_id: frags.tri_id, depth, tri, clip, screen, topology, image_rows, silhouette_edges })
     }
 
     /// The index in the colour images of G-buffer pixel `p`.

@@ -4,7 +4,6 @@
 use persp_core::{
     Attributes, ClipMesh, CullMode, Fragments, FragmentsRef, GBufferMut, InterpMode, RasterOptions, Resolution, TriangleData,
     antialias::{Silhouettes, Topology, antialias_into},
-    derivatives::interpolate_with_derivatives_into,
     gl_layout::RowOrder,
     interpolate, interpolate_into,
     lines::{LineOptions, draw_wireframe},
@@ -223,36 +222,21 @@ pub(crate) fn draw(
     let normal = (outputs.contains("normal") || shade::needs_normal(opts.shade))
         .then(|| shading_normals(mesh, derived, &frags, opts, pool, &interp))
         .transpose()?;
-    let textured = mesh.uvs().is_some() && mesh.materials().iter().any(|m| m.texture.is_some());
     // Only the lit shades read texels: the others skip sampling (and the mip chains).
-    let sampled = textured && shade::reads_texels(opts.shade);
-    let (uv, texels) = match mesh.uvs() {
-        Some(u) if sampled => {
-            // Analytic uv derivatives give the textures their level of detail.
-            let attr = Attributes::new(u.as_flattened(), 2)?;
-            let [mut values, mut d_dx, mut d_dy] =
-                [buffers::f32s(pool, "uv", 2 * n)?, buffers::f32s(pool, "uv_dx", 2 * n)?, buffers::f32s(pool, "uv_dy", 2 * n)?];
-            interpolate_with_derivatives_into(
-                frags,
-                tri,
-                attr,
-                InterpMode::Perspective,
-                opts.threads,
-                [&mut values, &mut d_dx, &mut d_dy],
-            )?;
-            let texels = (0..mesh.materials().len())
-                .map(|k| -> Result<Option<Vec<f32>>> {
-                    let Some(tex) = derived.texture(mesh, k)? else { return Ok(None) };
-                    let mut out = buffers::f32s(pool, "texels", 4 * n)?;
-                    sample::sample_into(tex, &values, &d_dx, &d_dy, opts.filter, opts.threads, &mut out)?;
-                    Ok(Some(out))
-                })
-                .collect::<Result<Vec<_>>>()?;
-            [d_dx, d_dy].into_iter().for_each(|v| pool.give_f32(v));
-            (Some(values), texels)
-        }
-        Some(u) if outputs.contains("uv") || opts.shade == Shade::Uv => (Some(interp(u.as_flattened(), 2)?), Vec::new()),
-        _ => (None, Vec::new()),
+    let texels = match mesh.uvs() {
+        Some(u) if shade::reads_texels(opts.shade) => (0..mesh.materials().len())
+            .map(|k| -> Result<Option<Vec<f32>>> {
+                let Some(tex) = derived.texture(mesh, k)? else { return Ok(None) };
+                let mut out = buffers::f32s(pool, "texels", 4 * n)?;
+                sample::fragments_into(tex, frags, tri, u, opts.filter, opts.threads, &mut out)?;
+                Ok(Some(out))
+            })
+            .collect::<Result<Vec<_>>>()?,
+        _ => Vec::new(),
+    };
+    let uv = match mesh.uvs() {
+        Some(u) if outputs.contains("uv") || opts.shade == Shade::Uv => Some(interp(u.as_flattened(), 2)?),
+        _ => None,
     };
     let color = match mesh.colors() {
         Some(c) if shade::reads_texels(opts.shade) => Some(interp(c.as_flattened(), 4)?),

@@ -123,7 +123,7 @@ pub struct Surface<'a> {
     pub uv: Option<&'a [f32]>,
     /// 4 per pixel, where the mesh has vertex colors.
     pub color: Option<&'a [f32]>,
-    /// Per material: its texture sampled at every pixel, RGBA (`sample::sample_into`), where
+    /// Per material: its texture sampled at every covered pixel, RGBA (`sample::fragments_into`), where
     /// it has one, the mesh has uvs and the shade reads texels ([`reads_texels`]).
     pub texels: &'a [Option<Vec<f32>>],
 }

@@ -1,6 +1,7 @@
 //! Texture sampling for shading, through `persp_core::texture` (mip-mapped, with analytic uv
 //! derivatives). Mesh uvs and the core share the top-left origin, so uvs go in as they are.
 
+use persp_core::FragmentsRef;
 use persp_core::texture::{self, ColorSpace, Sampler, Wrap};
 
 use crate::mesh::Texture;
@@ -15,18 +16,18 @@ pub fn prepare(tex: &Texture) -> crate::Result<texture::Texture> {
     Ok(texture::Texture::from_u8(tex.texels.as_flattened(), tex.width as usize, tex.height as usize, 4, ColorSpace::Srgb)?)
 }
 
-/// The texture's linear-light RGBA at every pixel's uv into `out` (4 values a pixel), with the
-/// uv derivatives for the level of detail. `uv`, `d_dx`, `d_dy` hold 2 values a pixel.
-pub fn sample_into(
+/// The texture's linear-light RGBA at every covered pixel of `frags` into `out` (4 values a
+/// pixel, 0 at empty ones), the uvs (`uv`, one per vertex of `tri`) and their analytic derivatives
+/// for the level of detail computed per pixel, none written out (`texture_fragments_into`).
+pub fn fragments_into(
     tex: &texture::Texture,
-    uv: &[f32],
-    d_dx: &[f32],
-    d_dy: &[f32],
+    frags: FragmentsRef,
+    tri: &[[u32; 3]],
+    uv: &[[f32; 2]],
     filter: Filter,
     threads: Option<usize>,
     out: &mut [f32],
 ) -> crate::Result<()> {
-    let [uv, dx, dy] = [uv, d_dx, d_dy].map(|v| v.as_chunks::<2>().0);
     let sampler = Sampler { filter, wrap: [Wrap::Repeat; 2], ..Sampler::default() };
-    Ok(texture::sample_into(tex, uv, Some((dx, dy)), &sampler, threads, out)?)
+    Ok(texture::texture_fragments_into(tex, frags, tri, uv, &sampler, threads, out)?)
 }

@@ -124,7 +124,10 @@ impl<'a> Scene<'a> {
             return Err(Error::argument("pos", format!("vertex {v} is not the one that was rasterized (it must round to it in float32)")));
         }
         let tri = frags.rasterized_triangles("pos", tri, pos.len())?;
-        if let Some(t) = tri.par_iter().zip(&rasterized.tri).position_first(|(a, b)| a != b) {
+        // Equal lists (every render's) compare as memory; the search is for the error only.
+        if tri[..] != rasterized.tri[..]
+            && let Some(t) = tri.iter().zip(&rasterized.tri).position(|(a, b)| a != b)
+        {
             return Err(Error::argument("tri", format!("triangle {t} is not the one that was rasterized")));
         }
         let triangles = tri.len() as i64;

@@ -234,6 +234,7 @@ pub fn srgb_to_linear(c: f32) -> f32 {
 /// Linear light to sRGB encoding, clamped to `[0, 1]` (for writing images): `12.92 v` up to
 /// `0.0031308`, else `1.055 v^(1/2.4) - 0.055`, in `f64` rounded once, the power by a table
 /// that gives the same `f32` as `powf` (`srgb`: shading encodes millions of values a frame).
+#[inline]
 pub fn linear_to_srgb(v: f32) -> f32 {
     let v = (v as f64).clamp(0.0, 1.0);
     if v <= 0.0031308 { (12.92 * v) as f32 } else { srgb::encode_upper(v) }

@@ -42,7 +42,10 @@ static SEGMENTS: LazyLock<Vec<Segment>> = LazyLock::new(|| {
         .collect()
 });
 
-/// The encoding by the formula (the reference the fast path must reproduce).
+/// The encoding by the formula (the reference the fast path must reproduce; rarely taken, so
+/// kept out of line).
+#[cold]
+#[inline(never)]
 fn by_formula(x: f64) -> f32 {
     (1.055 * x.powf(EXPONENT) - 0.055) as f32
 }

@@ -12,7 +12,9 @@ antialias -> loss -> backward`` (gradients of the positions and colours). Three 
 
     .venv/bin/python bench/torch_step.py --threads 1,2 --steps 10
 
-Prints median [min-max] ms per step and the overhead of each torch layer over numpy.
+Prints median [min-max] ms per step and the overhead of each torch layer over numpy. Run it with
+``OMP_WAIT_POLICY=PASSIVE`` too: with the default policy, torch's OpenMP workers spin after each
+torch op on the cores persp's threads need (docs/torch.md, "Threads").
 """
 
 from __future__ import annotations
@@ -95,7 +97,7 @@ def main() -> None:
     parser.add_argument("--scenes", default="fit_cube-512,torus100k-1024")
     args = parser.parse_args()
     glctx = dr.RasterizeCPUContext()
-    print(f"load average at start: {os.getloadavg()[0]:.2f}")
+    print(f"load average at start: {os.getloadavg()[0]:.2f}; OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', '(unset)')}")
     no_db = dr.RasterizeGLContext(output_db=False)
     print("| scene | threads | nvdiffrast layer | nvdiffrast, no rast_db | native layer | numpy | nvdiffrast overhead | no rast_db overhead | native overhead |")
     print("|---|---|---|---|---|---|---|---|---|")

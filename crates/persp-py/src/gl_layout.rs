@@ -155,15 +155,42 @@ fn rast_grads<'py, G, R>(
 ) -> PyResult<(Bound<'py, PyAny>, Option<Bound<'py, PyAny>>)>
 where
     G: persp_core::antialias::Real + std::ops::Sub<Output = G>,
-    R: persp_core::antialias::Real + numpy::Element,
+    R: RastElement,
 {
     let (h, w) = (res.height(), res.width());
-    let mut rast = vec![[R::from_f64(0.0); 4]; res.pixels()];
-    let mut db = g.dbary_dx.as_ref().map(|_| vec![[R::from_f64(0.0); 4]; res.pixels()]);
-    py.detach(|| gl_rast_grads_into::<G, R>(g, h, w, &mut rast, db.as_deref_mut(), threads)).map_err(to_py)?;
-    let rast = to_numpy(py, (h, w, 4), rast.into_flattened())?.into_any();
-    let db = db.map(|d| to_numpy(py, (h, w, 4), d.into_flattened())).transpose()?.map(|d| d.into_any());
+    let mut rast = R::plane(4 * res.pixels())?;
+    let mut db = g.dbary_dx.as_ref().map(|_| R::plane(4 * res.pixels())).transpose()?;
+    let out: &mut [[R; 4]] = bytemuck::cast_slice_mut(&mut rast);
+    let out_db: Option<&mut [[R; 4]]> = db.as_mut().map(|d| bytemuck::cast_slice_mut(d.as_mut_slice()));
+    py.detach(|| gl_rast_grads_into::<G, R>(g, h, w, out, out_db, threads)).map_err(to_py)?;
+    let rast = R::array(py, (h, w, 4), rast)?;
+    let db = db.map(|d| R::array(py, (h, w, 4), d)).transpose()?;
     Ok((rast, db))
+}
+
+/// An element type of `grad_rast`: float32 planes come from the output pool (and go back to it
+/// when freed, as the forward's do), float64 ones are new.
+trait RastElement: persp_core::antialias::Real + numpy::Element + bytemuck::Pod {
+    fn plane(n: usize) -> PyResult<Vec<Self>>;
+    fn array<'py>(py: Python<'py>, shape: (usize, usize, usize), values: Vec<Self>) -> PyResult<Bound<'py, PyAny>>;
+}
+
+impl RastElement for f32 {
+    fn plane(n: usize) -> PyResult<Vec<f32>> {
+        plane(n)
+    }
+    fn array<'py>(py: Python<'py>, shape: (usize, usize, usize), values: Vec<f32>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(lend(py, shape, values)?.into_any())
+    }
+}
+
+impl RastElement for f64 {
+    fn plane(n: usize) -> PyResult<Vec<f64>> {
+        Ok(vec![0.0; n])
+    }
+    fn array<'py>(py: Python<'py>, shape: (usize, usize, usize), values: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(to_numpy(py, shape, values)?.into_any())
+    }
 }
 
 /// Adds the functions to the module.

@@ -138,6 +138,7 @@ def time_case(case: str, scene: scenes.Scene, peers: dict, args: argparse.Namesp
                 reply = workers[t].request(op="frames", case=case, frames=n, warmup=warmup)
                 extend(times[t][side], reply["times"])
                 times[t]["setup_ms"][side] = reply["setup_ms"]
+            extend(times[t].setdefault("persp_first", {}), {k: [v] for k, v in runners[t].first_call().items()})
             for mode, m in runners[t].time(n, warmup).items():
                 if m is None:  # persp has no out= for this mode: the report prints n/a
                     times[t]["persp"][mode] = None
@@ -226,7 +227,9 @@ def run(args: argparse.Namespace) -> dict:
                 if "mitsuba" in peers:
                     res["check_mitsuba"] = compare_rays(scene, outs, load_dump(peers["mitsuba"][first], case, tmp))
                 res["covered"] = int((outs["tri_id"] >= 0).sum())
+                res["output_bytes"] = runners[first].output_bytes()
                 del outs, runners
+                res["fresh_floor"] = {t: floor.measure(res["output_bytes"], t, args.rounds, fresh=True) for t in args.threads}
         finally:
             for ws in peers.values():
                 for w in ws.values():
@@ -259,6 +262,9 @@ def raster_ms(res: dict, t: int) -> float:
 # Issue 3's targets: frame-time ratio at 2 threads, S1-4K's G-buffer against the memory floor at
 # 2 threads, and the 1 -> 2 thread speed-up on S1-S3.
 RATIO_TARGET, FLOOR_TARGET, SCALING_TARGET = 0.5, 2.0, 1.7
+# Issue 17's: a loop of plain calls against the out= frame, the first plain call against the
+# fresh-memory floor for its bytes, and the plain call against Mitsuba, all at 2 threads.
+PLAIN_TARGET, FIRST_TARGET, MITSUBA_TARGET = 1.2, 1.5, 0.5
 SCALING_SCENES = ("S1-4K", "S1-1080", "S2", "S2-cull", "S3")
 
 
@@ -274,6 +280,18 @@ def targets(results: dict, args: argparse.Namespace) -> list[list[str]]:
             _, fms = floor.best(results["floor"]["threads"][2])
             x = raster_ms(cases["S1-4K"], 2) / fms
             rows.append([f"G-buffer / memory floor <= {FLOOR_TARGET}x", "S1-4K", f"{x:.2f}x", verdict(x <= FLOOR_TARGET)])
+    if 2 in args.threads:
+        for case, res in cases.items():
+            r = res["threads"][2]
+            plain = median(per_frame(r["persp"]["fresh"], ("raster", "interp")))
+            if r["persp"]["reused"]:
+                x = plain / median(per_frame(r["persp"]["reused"], ("raster", "interp")))
+                rows.append([f"plain / out= <= {PLAIN_TARGET}", case, f"{x:.2f}", verdict(x <= PLAIN_TARGET)])
+            x = median(per_frame(r["persp_first"], ("raster", "interp"))) / floor.best(res["fresh_floor"][2])[1]
+            rows.append([f"first call / fresh floor <= {FIRST_TARGET}", case, f"{x:.2f}", verdict(x <= FIRST_TARGET)])
+            if "mitsuba" in r:
+                x = plain / median(frames(res, 2, "mitsuba"))
+                rows.append([f"plain / mitsuba <= {MITSUBA_TARGET}", case, f"{x:.2f}", verdict(x <= MITSUBA_TARGET)])
     if 1 in args.threads and 2 in args.threads:
         for case in (c for c in SCALING_SCENES if c in cases):
             x = median(frames(cases[case], 1, "persp")) / median(frames(cases[case], 2, "persp"))
@@ -344,6 +362,19 @@ def report(results: dict, args: argparse.Namespace) -> str:
 
     rows = []
     for case, res in results["cases"].items():
+        for t, r in res["threads"].items():
+            first = per_frame(r["persp_first"], ("raster", "interp"))
+            name, fms = floor.best(res["fresh_floor"][t])
+            pages = res["output_bytes"] / 4096
+            rows.append([case, str(t), stat(first), f"{res['output_bytes'] / 1e6:.0f}", f"{median(r['persp_first']['faults']) / pages:.2f}",
+                         f"{fms:.1f} ({name})", f"{median(first) / fms:.2f}"])
+    out += ["", f"First plain call: every output in fresh memory (the pool emptied first), one per round, against the "
+            f"fresh-memory floor for its bytes (a new numpy array written once, floor.py), measured after the case; "
+            f"'faults / 4K page' counts the call's minor page faults (huge pages fault once per 512):",
+            table(["scene", "thr", "first call ms", "MB", "faults / 4K page", "fresh floor ms", "first / floor"], rows, md)]
+
+    rows = []
+    for case, res in results["cases"].items():
         c = res["check"]
         fmt = lambda v: "n/a" if v is None else f"{v:.1e}"
         rows.append([case, f"{100 * c['id_agree']:.3f}%", f"{100 * c['covered_persp']:.1f}% / {100 * c['covered_gl']:.1f}%",
@@ -375,7 +406,7 @@ def report(results: dict, args: argparse.Namespace) -> str:
     rows = [] if args.quick else targets(results, args)
     if rows:
         missed = [f"{r[1]} ({r[0]}: {r[2]})" for r in rows if r[3] != "yes"]
-        out += ["", "Issue 3's targets in this run (medians):", table(["target", "scene", "measured", "met"], rows, md),
+        out += ["", "Issues 3's and 17's targets in this run (medians):", table(["target", "scene", "measured", "met"], rows, md),
                 f"Met {len(rows) - len(missed)} of {len(rows)}" + (f"; missed: {'; '.join(missed)}." if missed else ".")]
     return "\n".join(out)
 

@@ -10,11 +10,16 @@ Two ways:
   ``interpolate(..., out=array)`` into the previous attribute array, if persp accepts it).
 
 Each reuse is detected once with a try; where persp has no ``out=``, :attr:`PerspRunner.reuse`
-says so and the bench prints ``n/a``.
+says so and the bench prints ``n/a``. Plain calls recycle the memory of freed outputs
+(``persp.memory``), so a loop of them runs on memory already faulted in;
+:meth:`PerspRunner.first_call` times one with every output in fresh memory, as a process's first
+call gets it.
 """
 
 from __future__ import annotations
 
+import gc
+import resource
 import time
 
 import numpy as np
@@ -97,6 +102,22 @@ class PerspRunner:
         t2 = time.perf_counter()
         self.frags, self.attr_out = frags, attr
         return {"raster": 1e3 * (t1 - t0), "interp": 1e3 * (t2 - t1)}
+
+    def first_call(self) -> dict[str, float]:
+        """One plain frame into fresh memory: the previous frame's outputs dropped and the output
+        pool emptied first (``persp.release_buffers``). Returns its phase times (ms) and the
+        minor page faults it took ("faults")."""
+        self.frags = self.attr_out = None
+        gc.collect()
+        persp.release_buffers()
+        faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        times = self.frame(False)
+        times["faults"] = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults
+        return times
+
+    def output_bytes(self) -> int:
+        """The bytes of the last frame's outputs (the G-buffer, and the attributes or colors)."""
+        return sum(a.nbytes for a in self.outputs().values())
 
     def outputs(self) -> dict[str, np.ndarray]:
         """The last frame's outputs, named as ``llvmpipe.Renderer.outputs`` names them."""

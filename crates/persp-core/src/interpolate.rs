@@ -358,10 +358,7 @@ pub(crate) fn blend(w: [f32; 3], a0: &[f32], a1: &[f32], a2: &[f32], out: &mut [
 fn zeroed_output(pixels: usize, channels: usize) -> Result<Vec<f32>> {
     let n = pixels.checked_mul(channels).filter(|n| n.checked_mul(4).is_some_and(|b| b <= isize::MAX as usize));
     let too_big = || Error::OutOfMemory { arg: "attr", bytes: pixels as u128 * channels as u128 * 4 };
-    let n = n.ok_or_else(too_big)?;
-    // Ask first without touching the memory, then allocate zeroed pages lazily (calloc).
-    Vec::<f32>::new().try_reserve_exact(n).map_err(|_| too_big())?;
-    Ok(vec![0.0; n])
+    crate::alloc::zeroed("attr", n.ok_or_else(too_big)?)
 }
 
 /// Screen-space weights of pixel `p` (module doc).

@@ -58,10 +58,8 @@ pub fn texture_fragments<I: VertexIndex>(
     sampler: &Sampler,
     exec: impl Into<Execution>,
 ) -> Result<Vec<f32>> {
-    let n = frags.res.pixels() * tex.channels();
-    Vec::<f32>::new().try_reserve_exact(n).map_err(|_| Error::OutOfMemory { arg: "out", bytes: n as u128 * 4 })?;
     // Zeroed pages come lazily from the allocator (calloc); ordinary stores suit them (`store`).
-    let mut out = vec![0.0f32; n];
+    let mut out = crate::alloc::zeroed("out", frags.res.pixels() * tex.channels())?;
     run(tex, frags, tri, uv, sampler, exec.into(), &mut out, Stores::Cached)?;
     Ok(out)
 }

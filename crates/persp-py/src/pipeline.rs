@@ -27,7 +27,9 @@ pub fn rasterize<'py>(
     let res = resolution(height, width)?;
     let opts = RasterOptions { cull: cull.parse::<CullMode>().map_err(to_py)?, threads, simd };
     let pos = rows::<f32, 4>(&pos, "pos")?;
-    let mesh = with_index_rows!(&tri, "tri", 3, |t| ClipMesh::new(pos, t)).map_err(to_py)?;
+    // Checked on the call's workers. The GIL stays held until the draw, as for every check of a
+    // call's arguments: a second thread's call on the same `out=` then meets this one's borrow.
+    let mesh = with_index_rows!(&tri, "tri", 3, |t| ClipMesh::new_parallel(pos, t, threads)).map_err(to_py)?;
     let into = |gbuf: GBufferMut<'_>, triangles: &mut TriangleData| persp_core::rasterize_into(&mesh, res, &opts, gbuf, triangles);
     new_or_over(py, res, out.map(|o| ("out", o)), || persp_core::rasterize(&mesh, res, &opts), into, into)
 }

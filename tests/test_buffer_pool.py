@@ -22,6 +22,7 @@ def scene(seed):
 
 @pytest.fixture(autouse=True)
 def empty_pool():
+    gc.collect()  # outputs of earlier tests held in reference cycles must not reach the pool mid-test
     persp.release_buffers()
     old = persp.set_buffer_pool_limit(persp.memory.DEFAULT_LIMIT)
     yield

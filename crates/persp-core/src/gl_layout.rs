@@ -86,10 +86,7 @@ pub fn gl_rast_into(
         return Err(Error::argument("id_offset", format!("triangle ids up to {} + {id_offset} are not exact in float32", count)));
     }
     let pool = threads::pool(threads::thread_count(threads)?)?;
-    let mut db_rows: Vec<Option<&mut [[f32; 4]]>> = match rast_db.take() {
-        Some(db) => db.chunks_mut(width).map(Some).collect(),
-        None => (0..height).map(|_| None).collect(),
-    };
+    let mut db_rows = optional_rows(rast_db.take(), width, height);
     pool.install(|| {
         rast.par_chunks_mut(width).zip(db_rows.par_iter_mut()).enumerate().for_each(|(out_row, (dst, db))| {
             let row = RowOrder::BottomUp.row(out_row, height);
@@ -182,10 +179,7 @@ pub fn gl_rast_grads_into<G: Float + std::ops::Sub<Output = G>, R: Float>(
         });
     }
     let pool = threads::pool(threads::thread_count(threads)?)?;
-    let mut db_rows: Vec<Option<&mut [[R; 4]]>> = match grad_db.take() {
-        Some(db) => db.chunks_mut(width).map(Some).collect(),
-        None => (0..height).map(|_| None).collect(),
-    };
+    let mut db_rows = optional_rows(grad_db.take(), width, height);
     let g = |v: f64| G::from_f64(v);
     let r = |v: G| R::from_f64(v.to_f64());
     pool.install(|| {
@@ -207,4 +201,13 @@ pub fn gl_rast_grads_into<G: Float + std::ops::Sub<Output = G>, R: Float>(
         });
     });
     Ok(())
+}
+
+/// The rows (`width` pixels each) of an optional image, or `height` Nones, to zip with the rows of
+/// the image every pass writes.
+fn optional_rows<T>(image: Option<&mut [T]>, width: usize, height: usize) -> Vec<Option<&mut [T]>> {
+    match image {
+        Some(image) => image.chunks_mut(width).map(Some).collect(),
+        None => (0..height).map(|_| None).collect(),
+    }
 }

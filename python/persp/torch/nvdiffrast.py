@@ -35,6 +35,7 @@ import persp
 from .. import _convert
 from .._persp import gl_interpolate_backward, gl_rast, gl_rasterize_backward
 from .. import batch as _batch_rules
+from ..gradients import _cast, _common_dtype
 from . import _ops
 from ._tensors import array, find, float_dtype, keep, np_dtype, on_cpu, tensor, threads
 
@@ -156,9 +157,8 @@ def _rasterize_fake(
 
 def _same_dtype(*arrays: Optional[np.ndarray]) -> List[Optional[np.ndarray]]:
     """``arrays`` as one dtype, float64 if any is (persp's rule), each contiguous; None stays None."""
-    wide = any(a is not None and a.dtype == np.float64 for a in arrays)
-    dtype = np.float64 if wide else np.float32
-    return [None if a is None else np.ascontiguousarray(a, dtype) for a in arrays]
+    dtype = _common_dtype(arrays)
+    return [_cast(a, dtype) for a in arrays]
 
 
 def _rasterize_bwd_impl(grad_rast: Optional[Tensor], grad_db: Optional[Tensor], pos: Tensor, rast: Tensor) -> Tensor:

@@ -88,8 +88,8 @@ fn render(
 ) -> Result<()> {
     out.check(res)?;
     let viewport = Viewport::new(res);
-    let kind =
-        Triangles { mesh, ctx: SetupContext { viewport, res, cull: opts.cull }, planes: ClipPlanes::new(&viewport), stores, pattern };
+    let ctx = SetupContext { viewport, res, cull: opts.cull };
+    let kind = Triangles { mesh, ctx, planes: ClipPlanes::new(&viewport), stores, pattern, simd: opts.simd };
     draw(&kind, res, opts.threads, opts.simd, out, |batches| {
         let clipped: Vec<_> = batches.iter().flat_map(|b| b.clipped.iter().copied()).collect();
         triangles.refill(mesh, res, &clipped);
@@ -282,6 +282,8 @@ struct Triangles<'a> {
     planes: ClipPlanes,
     stores: Stores,
     pattern: StreamPattern,
+    /// Set up four triangles at a time in AVX2 registers where the CPU has them.
+    simd: bool,
 }
 
 impl Primitives for Triangles<'_> {
@@ -303,10 +305,7 @@ impl Primitives for Triangles<'_> {
 
     fn setup_batch(&self, first: usize, end: usize, batch: &mut SetupBatch, _: &mut ()) {
         batch.planes.resize(BATCH_PRIMITIVES, [Plane::default(); 3]);
-        for t in first..end {
-            let corners = self.mesh.corners(t);
-            self.ctx.setup(t as u32, &corners, &self.planes.clip(&corners), batch);
-        }
+        self.ctx.setup_triangles(self.mesh, &self.planes, first..end, self.simd, batch);
     }
 
     fn resolve_band(

@@ -26,12 +26,19 @@
 //! re-ordered so that its interior has `E >= 0` (one case for the rest of the pipeline); pieces
 //! whose snapped area is zero cover nothing and are dropped.
 
+use std::ops::Range;
+
 use crate::bin_entry::BATCH_PRIMITIVES;
-use crate::clip::{ClipVertex, Clipped, Polygon};
+use crate::clip::{ClipPlanes, ClipVertex, Clipped, Polygon};
 use crate::edge::Edge;
 use crate::fixed::{first_center_at_or_after, last_center_at_or_before, snap};
-use crate::input::{CullMode, Resolution};
+use crate::input::{ClipMesh, CullMode, Resolution};
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
+use crate::simd::Avx2;
 use crate::viewport::Viewport;
+
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
+mod four;
 
 /// A function `a col + b row + k` of pixel indices.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -82,13 +89,19 @@ impl WeightPlanes {
         let v = corners.map(|c| [c[0] as f64, c[1] as f64, c[3] as f64]);
         let rows = [cross(v[1], v[2]), cross(v[2], v[0]), cross(v[0], v[1])];
         let det = dot(v[0], rows[0]);
-        if det == 0.0 || !det.is_finite() {
+        if !Self::usable(det) {
             return None;
         }
         let t = viewport.pixel_index_to_ndc();
         let inv = 1.0 / det;
         let q = rows.map(|r| Plane { a: r[0] * t[0][0] * inv, b: r[1] * t[1][1] * inv, k: (r[0] * t[0][2] + r[1] * t[1][2] + r[2]) * inv });
         Some(WeightPlanes { q, det })
+    }
+
+    /// Whether a triangle whose `det M` is `det` has planes: not edge-on, and finite.
+    #[inline(always)]
+    pub(crate) fn usable(det: f64) -> bool {
+        det != 0.0 && det.is_finite()
     }
 }
 
@@ -165,6 +178,45 @@ pub struct SetupContext {
 }
 
 impl SetupContext {
+    /// Sets up triangles `range` of `mesh` in order (clipping each against `clip`), appending to
+    /// `out`. With `simd` on an AVX2 CPU, runs of four triangles that are all inside the clip
+    /// volume take `four::setup4`: the same bits, four triangles' floating-point work in one pass
+    /// of vector instructions.
+    pub(crate) fn setup_triangles(&self, mesh: &ClipMesh, clip: &ClipPlanes, range: Range<usize>, simd: bool, out: &mut SetupBatch) {
+        #[cfg(all(target_arch = "x86_64", feature = "simd"))]
+        if let Some(avx2) = simd.then(Avx2::detect).flatten() {
+            // SAFETY: `avx2` proves that the CPU has AVX2.
+            unsafe { self.setup_triangles_avx2(avx2, mesh, clip, range, out) };
+            return;
+        }
+        let _ = simd; // the portable build has one path
+        for t in range {
+            let corners = mesh.corners(t);
+            self.setup(t as u32, &corners, &clip.clip(&corners), out);
+        }
+    }
+
+    /// [`SetupContext::setup_triangles`] on AVX2: four triangles at a time, one by one where
+    /// `four::setup4` declines a run of four (one of them is not inside the clip volume).
+    #[cfg(all(target_arch = "x86_64", feature = "simd"))]
+    #[target_feature(enable = "avx2")]
+    fn setup_triangles_avx2(&self, avx2: Avx2, mesh: &ClipMesh, clip: &ClipPlanes, range: Range<usize>, out: &mut SetupBatch) {
+        let one_by_one = |range: Range<usize>, out: &mut SetupBatch| {
+            for t in range {
+                let corners = mesh.corners(t);
+                self.setup(t as u32, &corners, &clip.clip(&corners), out);
+            }
+        };
+        let mut t = range.start;
+        while t + 4 <= range.end {
+            if !four::setup4(avx2, self, clip, mesh, t, out) {
+                one_by_one(t..t + 4, out);
+            }
+            t += 4;
+        }
+        one_by_one(t..range.end, out);
+    }
+
     /// Sets up parent triangle `parent` (its corners, and what clipping kept), appending to `out`.
     ///
     /// Pieces are snapped first: in a dense mesh most triangles cover no pixel center and are
@@ -210,7 +262,12 @@ impl SetupContext {
     /// area (y down, hence negated) is the sign `depth_plane` tests; the two can differ only for a
     /// triangle of area ~0, which covers nothing either way.
     fn culled_early(&self, px: &[[f64; 2]; 3]) -> bool {
-        let area_y_down = (px[1][0] - px[0][0]) * (px[2][1] - px[0][1]) - (px[2][0] - px[0][0]) * (px[1][1] - px[0][1]);
+        self.culled_by_area((px[1][0] - px[0][0]) * (px[2][1] - px[0][1]) - (px[2][0] - px[0][0]) * (px[1][1] - px[0][1]))
+    }
+
+    /// [`SetupContext::culled_early`] from the pixel-space area (y down, twice the area).
+    #[inline(always)]
+    fn culled_by_area(&self, area_y_down: f64) -> bool {
         match self.cull {
             CullMode::None => false,
             CullMode::Back => area_y_down > 0.0,
@@ -222,6 +279,13 @@ impl SetupContext {
     /// planes go to `out.planes`.
     fn depth_plane(&self, parent: u32, corners: &[[f32; 4]; 3], out: &mut SetupBatch) -> Option<Plane> {
         let planes = WeightPlanes::new(&self.viewport, corners)?;
+        self.kept_depth(parent, &planes, || Plane::scaled_sum(&planes.q, corners.map(|c| c[2] as f64)), out)
+    }
+
+    /// The depth plane (from `depth`) of triangle `parent`, whose weight planes are `planes`,
+    /// or `None` if it is culled; its weight planes go to `out.planes`.
+    #[inline(always)]
+    fn kept_depth(&self, parent: u32, planes: &WeightPlanes, depth: impl FnOnce() -> Plane, out: &mut SetupBatch) -> Option<Plane> {
         let culled = match self.cull {
             CullMode::None => false,
             CullMode::Back => planes.det < 0.0,
@@ -231,12 +295,18 @@ impl SetupContext {
             return None;
         }
         out.planes[parent as usize % BATCH_PRIMITIVES] = planes.q;
-        Some(Plane::scaled_sum(&planes.q, corners.map(|c| c[2] as f64)))
+        Some(depth())
     }
 
     /// Snaps one piece; `None` if it can cover no pixel center.
     pub(crate) fn snap(&self, pixel: [[f64; 2]; 3]) -> Option<SnappedPiece> {
-        let mut s = pixel.map(|p| [snap(p[0]), snap(p[1])]);
+        self.cover(pixel.map(|p| [snap(p[0]), snap(p[1])]))
+    }
+
+    /// The coverage of a piece with these snapped corners; `None` if it can cover no pixel
+    /// center.
+    #[inline(always)]
+    fn cover(&self, mut s: [[i64; 2]; 3]) -> Option<SnappedPiece> {
         let (w, h) = (self.res.width() as i64, self.res.height() as i64);
         let min = |k: usize| s[0][k].min(s[1][k]).min(s[2][k]);
         let max = |k: usize| s[0][k].max(s[1][k]).max(s[2][k]);

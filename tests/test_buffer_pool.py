@@ -104,7 +104,14 @@ def _uv(pos):
     return np.ascontiguousarray((pos[:, :2] / pos[:, 3:] + 1.0) * 0.7, dtype=np.float32)
 
 
+def _color(tri, dtype):
+    return np.random.default_rng(len(tri)).uniform(0, 1, (H, W, 3)).astype(dtype)
+
+
 PLAIN_CALLS = {
+    "interpolate_derivatives": lambda pos, tri, frags: persp.interpolate(_uv(pos), frags, tri, derivatives=True),
+    "antialias": lambda pos, tri, frags: persp.antialias(_color(tri, np.float32), frags, pos, tri),
+    "antialias_float64": lambda pos, tri, frags: persp.antialias(_color(tri, np.float64), frags, pos, tri),
     "texture_fragments": lambda pos, tri, frags: persp.texture_fragments(persp.Texture(TEX), _uv(pos), frags, tri),
     "texture": lambda pos, tri, frags: persp.texture(persp.Texture(TEX), np.random.default_rng(len(tri)).uniform(-1, 2, (H, W, 2))),
     "rasterize_lines": lambda pos, tri, frags: persp.rasterize_lines(pos, tri[:, :2], (H, W), 2.0),
@@ -113,9 +120,12 @@ PLAIN_CALLS = {
 
 
 def planes(result):
-    """The arrays a call returned (a Fragments' four planes, or the one array)."""
+    """The arrays a call returned (a Fragments' four planes, the values and derivatives of
+    ``interpolate(..., derivatives=True)``, or the one array)."""
     if isinstance(result, persp.Fragments):
         return [result.tri_id, result.bary, result.depth, result.w]
+    if isinstance(result, tuple):
+        return list(result)
     return [result]
 
 

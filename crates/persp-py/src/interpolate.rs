@@ -7,7 +7,7 @@ use persp_core::threads::Execution;
 use persp_core::{Attributes, FragmentsRef, InterpMode};
 use pyo3::prelude::*;
 
-use crate::convert::{Indices, to_numpy, with_index_rows};
+use crate::convert::{Indices, with_index_rows};
 use crate::errors::{self, to_py};
 use crate::fragments::Fragments;
 use crate::gl_layout::{plane, row_order};
@@ -113,7 +113,8 @@ fn into<'py>(
 }
 
 /// `(values, d_dx, d_dy)`, each `(H, W, C)`: the derivatives texturing needs (the argument
-/// checks are `persp_core::interpolate`'s).
+/// checks are `persp_core::interpolate`'s). The three come from the output pool (`pool`) when it
+/// has three buffers of their length (every value written), and go back to it when freed.
 fn with_derivatives<'py>(
     py: Python<'py>,
     view: FragmentsRef,
@@ -122,11 +123,29 @@ fn with_derivatives<'py>(
     mode: InterpMode,
     exec: Execution,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let out = with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_with_derivatives(view, t, attr, mode, exec)))
-        .map_err(to_py)?;
     let shape = (view.res.height(), view.res.width(), attr.channels);
-    let array = |v: Vec<f32>| to_numpy(py, shape, v);
-    Ok((array(out.values)?, array(out.d_dx)?, array(out.d_dy)?).into_pyobject(py)?.into_any())
+    let [values, d_dx, d_dy] = match pool::take_all::<f32, 3>(view.res.pixels() * attr.channels) {
+        Some(mut planes) => {
+            let [values, d_dx, d_dy] = &mut planes;
+            with_index_rows!(tri, "tri", 3, |t| py.detach(|| persp_core::interpolate_with_derivatives_into(
+                view,
+                t,
+                attr,
+                mode,
+                exec,
+                [values, d_dx, d_dy]
+            )))
+            .map_err(to_py)?;
+            planes
+        }
+        None => {
+            let out = with_index_rows!(tri, "tri", 3, |t| py
+                .detach(|| persp_core::interpolate_with_derivatives(view, t, attr, mode, exec)))
+            .map_err(to_py)?;
+            [out.values, out.d_dx, out.d_dy]
+        }
+    };
+    Ok((lend(py, shape, values)?, lend(py, shape, d_dx)?, lend(py, shape, d_dy)?).into_pyobject(py)?.into_any())
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

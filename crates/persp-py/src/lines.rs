@@ -92,7 +92,12 @@ fn mesh_edges<'py>(py: Python<'py>, tri: Indices<'py>) -> PyResult<Bound<'py, Py
     // Indices only need to be non-negative and fit in u32 here: no vertex array to check against.
     let count = u32::MAX as usize;
     let tri = with_index_rows!(&tri, "tri", 3, |t| persp_core::input::validate_indices("tri", "triangle", t, count)).map_err(to_py)?;
-    let edges = py.detach(|| persp_core::mesh_edges(&tri));
+    let edges = py
+        .detach(|| -> persp_core::Result<_> {
+            let pool = persp_core::threads::pool(persp_core::threads::thread_count(None)?)?;
+            Ok(pool.install(|| persp_core::mesh_edges(&tri)))
+        })
+        .map_err(to_py)?;
     let flat: Vec<i64> = edges.iter().flat_map(|e| e.map(i64::from)).collect();
     to_numpy(py, (edges.len(), 2), flat)
 }

@@ -20,6 +20,7 @@ pub const DEFAULT_LIMIT_BYTES: usize = 512 << 20;
 pub enum Buffer {
     I32(Vec<i32>),
     F32(Vec<f32>),
+    F64(Vec<f64>),
 }
 
 impl Buffer {
@@ -27,6 +28,7 @@ impl Buffer {
         match self {
             Buffer::I32(v) => v.len() * 4,
             Buffer::F32(v) => v.len() * 4,
+            Buffer::F64(v) => v.len() * 8,
         }
     }
 }
@@ -38,29 +40,26 @@ pub trait Pooled: Element + Copy {
     fn slice(b: &Buffer) -> Option<&[Self]>;
 }
 
-impl Pooled for i32 {
-    fn wrap(v: Vec<i32>) -> Buffer {
-        Buffer::I32(v)
-    }
-    fn unwrap(b: Buffer) -> Result<Vec<i32>, Buffer> {
-        if let Buffer::I32(v) = b { Ok(v) } else { Err(b) }
-    }
-    fn slice(b: &Buffer) -> Option<&[i32]> {
-        if let Buffer::I32(v) = b { Some(v) } else { None }
-    }
+/// `Pooled` for element type `$t`, kept as `Buffer::$variant`.
+macro_rules! pooled {
+    ($t:ty, $variant:ident) => {
+        impl Pooled for $t {
+            fn wrap(v: Vec<$t>) -> Buffer {
+                Buffer::$variant(v)
+            }
+            fn unwrap(b: Buffer) -> Result<Vec<$t>, Buffer> {
+                if let Buffer::$variant(v) = b { Ok(v) } else { Err(b) }
+            }
+            fn slice(b: &Buffer) -> Option<&[$t]> {
+                if let Buffer::$variant(v) = b { Some(v) } else { None }
+            }
+        }
+    };
 }
 
-impl Pooled for f32 {
-    fn wrap(v: Vec<f32>) -> Buffer {
-        Buffer::F32(v)
-    }
-    fn unwrap(b: Buffer) -> Result<Vec<f32>, Buffer> {
-        if let Buffer::F32(v) = b { Ok(v) } else { Err(b) }
-    }
-    fn slice(b: &Buffer) -> Option<&[f32]> {
-        if let Buffer::F32(v) = b { Some(v) } else { None }
-    }
-}
+pooled!(i32, I32);
+pooled!(f32, F32);
+pooled!(f64, F64);
 
 struct Pool {
     /// Free buffers, least recently freed first.
@@ -107,6 +106,22 @@ pub fn recycled_or<T: Pooled, E>(
         Some(mut values) => into(&mut values).map(|()| values),
         None => fresh(),
     }
+}
+
+/// `N` free buffers of `len` elements each, if the pool has that many; otherwise it keeps them
+/// all.
+pub fn take_all<T: Pooled, const N: usize>(len: usize) -> Option<[Vec<T>; N]> {
+    let mut taken = Vec::with_capacity(N);
+    while taken.len() < N {
+        match take::<T>(len) {
+            Some(v) => taken.push(v),
+            None => {
+                taken.into_iter().for_each(|v| give(T::wrap(v)));
+                return None;
+            }
+        }
+    }
+    taken.try_into().ok()
 }
 
 /// A G-buffer's planes: `tri_id`, `bary` flat, `depth`, `w`.

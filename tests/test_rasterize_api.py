@@ -253,6 +253,48 @@ def test_persp_num_threads_is_honoured(env, kw, expected):
     assert int(child.stdout.strip()) == expected
 
 
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="lists threads through /proc")
+def test_every_parallel_step_runs_on_persp_threads():
+    """Every call's parallel work runs on persp's own pool of the thread count it was given (or
+    PERSP_NUM_THREADS), never on rayon's global pool of one thread per core: after rendering with
+    antialiasing, antialiasing, building a Topology and a Texture, listing mesh edges and drawing
+    a wireframe at one thread, the only thread started is persp-0."""
+    child = _run_child(
+        """
+        import os, time, numpy as np, persp
+        def threads():
+            out = {}
+            for t in os.listdir("/proc/self/task"):
+                try:
+                    out[t] = open(f"/proc/self/task/{t}/comm").read().strip()
+                except OSError:
+                    pass
+            return out
+        before = threads()
+        rng = np.random.default_rng(3)
+        tex = persp.Texture(rng.integers(0, 256, (64, 64, 4), dtype=np.uint8))
+        lat, lon = np.meshgrid(np.linspace(0.1, 3.0, 12), np.linspace(0, 6.2, 24), indexing="ij")
+        xyz = np.stack([np.sin(lat) * np.cos(lon), np.cos(lat), np.sin(lat) * np.sin(lon)], -1).reshape(-1, 3)
+        tri = np.array([[r * 24 + c, r * 24 + c + 1, (r + 1) * 24 + c] for r in range(11) for c in range(23)], np.int32)
+        mesh = persp.Mesh(xyz.astype(np.float32), tri, uvs=(xyz[:, :2] * 0.5 + 0.5).astype(np.float32))
+        persp.render(mesh, size=(48, 64), shade="lambert", threads=1)
+        pos = np.c_[xyz * 0.5, np.full(len(xyz), 1.0)].astype(np.float32)
+        frags = persp.rasterize(pos, tri, (48, 64), threads=1)
+        color = np.ones((48, 64, 3), np.float32) * (frags.tri_id[..., None] >= 0)
+        persp.antialias(color, frags, pos, tri, persp.Topology(tri), threads=1)
+        persp.antialias(color, frags, pos, tri, threads=1)
+        persp.mesh_edges(tri)
+        persp.texture_fragments(tex, (xyz[:, :2] * 0.5 + 0.5).astype(np.float32), frags, tri, threads=1)
+        persp.draw_wireframe(pos, tri, frags, threads=1)
+        time.sleep(0.2)
+        print(sorted(n for t, n in threads().items() if t not in before))
+        """,
+        PERSP_NUM_THREADS="1",
+    )
+    assert child.returncode == 0, child.stderr
+    assert child.stdout.strip() == "['persp-0']", child.stdout
+
+
 def test_persp_num_threads_invalid_is_a_clear_error():
     child = _run_child(
         """

@@ -101,6 +101,12 @@ impl ClipPlanes {
         plane[0] * p[0] + plane[1] * p[1] + plane[2] * p[2] + plane[3] * p[3]
     }
 
+    /// The guard band's bounds `(kx, ky)` on `|x| / w` and `|y| / w`, rounded to f32: what the
+    /// outcodes of [`ClipPlanes::clip`] compare `kx * w` and `ky * w` in f32 with.
+    pub(crate) fn guard_band_f32(&self) -> (f32, f32) {
+        (self.planes[2][3] as f32, self.planes[4][3] as f32)
+    }
+
     /// Clips one triangle given by its clip-space corners.
     pub fn clip(&self, corners: &[[f32; 4]; 3]) -> Clipped {
         // Outcodes: bit p set where a corner is outside plane p, tested on the f32 corners, as
@@ -109,7 +115,7 @@ impl ClipPlanes {
         // the f64 `distance` test, which is harmless either way: a corner flagged outside goes
         // through `clip_polygon` (which keeps it if `distance` says inside), and one that is a
         // hair outside is still far within the fixed-point budget.
-        let (kx, ky) = (self.planes[2][3] as f32, self.planes[4][3] as f32);
+        let (kx, ky) = self.guard_band_f32();
         let code = |&[x, y, z, w]: &[f32; 4]| -> u32 {
             let (xw, yw) = (kx * w, ky * w);
             (z < -w) as u32

@@ -244,6 +244,13 @@ impl FragmentsRef<'_> {
         Ok(tri)
     }
 
+    /// Checks that every `tri_id` is -1 or names a triangle (else the error names the first bad
+    /// pixel), in parallel on the current pool, since every frame's G-buffer is checked.
+    pub(crate) fn check_tri_ids(&self) -> Result<()> {
+        let count = self.triangles.count().min(i32::MAX as usize) as i32;
+        crate::threads::position_first(self.tri_id, |_, &t| t < -1 || t >= count).map_or(Ok(()), |p| Err(self.bad_tri_id(p)))
+    }
+
     /// The error for pixel `p`, whose `tri_id` names no triangle.
     pub(crate) fn bad_tri_id(&self, p: usize) -> Error {
         Error::IndexOutOfRange {

@@ -79,13 +79,11 @@ pub fn gl_rast_into(
     if let Some(db) = rast_db.as_deref() {
         check_pixels("rast_db", db.len() * 4, 4, &frags)?;
     }
-    if let Some(p) = frags.tri_id.iter().position(|&t| t < -1 || (t >= 0 && t as usize >= count)) {
-        return Err(frags.bad_tri_id(p));
-    }
+    let pool = threads::pool(threads::thread_count(threads)?)?;
+    pool.install(|| frags.check_tri_ids())?;
     if count as u64 + id_offset as u64 >= 1 << 24 {
         return Err(Error::argument("id_offset", format!("triangle ids up to {} + {id_offset} are not exact in float32", count)));
     }
-    let pool = threads::pool(threads::thread_count(threads)?)?;
     let mut db_rows = optional_rows(rast_db.take(), width, height);
     pool.install(|| {
         rast.par_chunks_mut(width).zip(db_rows.par_iter_mut()).enumerate().for_each(|(out_row, (dst, db))| {

@@ -63,6 +63,18 @@ pub fn pool(n: usize) -> Result<Arc<rayon::ThreadPool>> {
     Ok(pool)
 }
 
+/// The first index `i` of `values` where `pred(i, &values[i])` holds, searched in parallel on
+/// the current pool by pieces (each piece one plain loop: rayon's element-wise
+/// `position_first` pays a shared check per element, and these searches run on every frame).
+pub fn position_first<T: Sync>(values: &[T], pred: impl Fn(usize, &T) -> bool + Sync) -> Option<usize> {
+    use rayon::prelude::*;
+    const PIECE: usize = 1 << 14;
+    values.par_chunks(PIECE).enumerate().find_map_first(|(k, piece)| {
+        let first = k * PIECE;
+        piece.iter().enumerate().position(|(i, v)| pred(first + i, v)).map(|i| first + i)
+    })
+}
+
 /// Fills `bytes` with `value` on `threads` threads, in contiguous chunks: a streaming write that
 /// measures the memory-write floor the G-buffer is compared against.
 pub fn parallel_fill(bytes: &mut [u8], value: u8, threads: usize) -> Result<()> {

@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use persp_core::antialias::{Silhouettes, Topology, antialias, antialias_backward};
+use persp_core::antialias::{Silhouettes, Topology, antialias, antialias_backward, antialias_in_place};
 use persp_core::gl_layout::RowOrder;
 use persp_core::*;
 
@@ -158,6 +158,26 @@ fn identical_bytes_for_every_thread_count() {
             let bits = |v: &[[f32; 4]]| v.iter().flatten().map(|c| c.to_bits()).collect::<Vec<_>>();
             assert!(bits(&g.pos) == bits(&reference.pos), "{threads} threads: grad_pos differs");
             assert!(g.color.iter().zip(&reference.color).all(|(a, b)| a.to_bits() == b.to_bits()), "{threads} threads: grad_color differs");
+        }
+    }
+}
+
+/// The in-place pass writes the values the copying one returns, in either row order and at any
+/// thread count (the targeted pixels are read before any is written).
+#[test]
+fn in_place_gives_the_copying_pass_values() {
+    let res = Resolution::new(77, 91).unwrap();
+    let (pos, tri) = random_soup(&mut Rng::new(23), 300, 91.0 / 77.0);
+    let frags = render(&pos, &tri, res, CullMode::None, 2);
+    let color: Vec<f32> = smooth_image(res, 4, 10).iter().map(|&v| v as f32).collect();
+    for rows in [RowOrder::TopDown, RowOrder::BottomUp] {
+        let inp = Silhouettes { image_rows: rows, ..input(&frags, &pos, &tri) };
+        let copy = antialias(inp, &color, 4, Some(2)).unwrap();
+        assert!(copy.iter().zip(&color).filter(|(a, b)| a != b).count() > 100);
+        for threads in [1, 3] {
+            let mut image = color.clone();
+            antialias_in_place(inp, &mut image, 4, Some(threads)).unwrap();
+            assert!(image.iter().zip(&copy).all(|(a, b)| a.to_bits() == b.to_bits()), "{rows:?}, {threads} threads");
         }
     }
 }

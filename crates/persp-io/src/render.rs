@@ -3,7 +3,7 @@
 
 use persp_core::{
     Attributes, ClipMesh, CullMode, Fragments, FragmentsRef, GBufferMut, InterpMode, RasterOptions, Resolution, TriangleData,
-    antialias::{Silhouettes, Topology, antialias_into},
+    antialias::{Silhouettes, Topology, antialias_in_place},
     gl_layout::RowOrder,
     interpolate, interpolate_into,
     lines::{LineOptions, draw_wireframe},
@@ -282,10 +282,17 @@ pub(crate) fn draw(
     if let Some(c) = color {
         pool.give_f32(c);
     }
+    // Antialiased, the image is premultiplied until it is composited.
+    let mut premultiplied = false;
     if opts.antialias {
-        rgba = antialias_straight(&frags, &planes.depth, &clip, tri, derived.topology(mesh)?, rgba, opts.threads, pool)?;
+        antialias_premultiplied(&frags, &planes.depth, &clip, tri, derived.topology(mesh)?, &mut rgba, opts.threads)?;
+        premultiplied = true;
     }
     if let Some(color) = opts.wireframe {
+        if premultiplied {
+            unpremultiply(&mut rgba, res.pixels(), opts.threads)?;
+            premultiplied = false;
+        }
         let mut wire = Fragments {
             res,
             tri_id: planes.tri_id.clone(),
@@ -304,7 +311,7 @@ pub(crate) fn draw(
             }
         }
     }
-    let image = composite(rgba, h, w, opts.background, opts.threads, pool)?;
+    let image = composite(rgba, premultiplied, h, w, opts.background, opts.threads, pool)?;
     // The planes asked for move into the arrays (no copies); the others go back to the pool.
     let mut gbuffer = Vec::new();
     let mut f32s = |name: &'static str, c: usize, v: Option<Vec<f32>>| -> Result<()> {
@@ -377,63 +384,88 @@ fn normalize(v: &mut [f32]) {
     }
 }
 
-/// `pixels` (straight alpha, the last channel coverage) antialiased at silhouettes: blended in
+/// `pixels` (straight alpha, the last channel coverage) antialiased at silhouettes in place, in
 /// premultiplied form, where a mix of a covered and an empty pixel is the mix of their colours
-/// weighted by coverage, then made straight again (into a buffer from `pool`, which takes
-/// `pixels` back).
-#[allow(clippy::too_many_arguments)]
-fn antialias_straight(
+/// weighted by coverage. The shaded image is opaque where covered and zero elsewhere (`shade`,
+/// `depth_image` and the legend write whole pixels of alpha 1, or 0), so it is its own
+/// premultiplied form.
+fn antialias_premultiplied(
     frags: &FragmentsRef,
     depth: &[f32],
     clip: &[[f32; 4]],
     tri: &[[u32; 3]],
     topology: &Topology,
-    mut pixels: Vec<f32>,
+    pixels: &mut [f32],
     threads: Option<usize>,
-    pool: &dyn Buffers,
-) -> Result<Vec<f32>> {
+) -> Result<()> {
     let c = pixels.len() / frags.res.pixels();
-    par::pixels(threads, &mut pixels, c, |_, chunk| {
-        for px in chunk.chunks_exact_mut(c) {
-            let a = px[c - 1];
-            px[..c - 1].iter_mut().for_each(|v| *v *= a);
-        }
-    })?;
     let input = Silhouettes { frags: *frags, depth, pos: clip, tri, topology: Some(topology), image_rows: RowOrder::TopDown };
-    let mut out = buffers::f32s(pool, "image", pixels.len())?;
-    antialias_into(input, &pixels, c, threads, &mut out)?;
-    pool.give_f32(pixels);
-    par::pixels(threads, &mut out, c, |_, chunk| {
-        for px in chunk.chunks_exact_mut(c) {
-            let a = px[c - 1];
-            if a > 0.0 {
-                let inv = 1.0 / a;
-                px[..c - 1].iter_mut().for_each(|v| *v = (*v * inv).min(1.0));
-            }
-        }
-    })?;
-    Ok(out)
+    Ok(antialias_in_place(input, pixels, c, threads)?)
 }
 
-/// Puts straight-alpha pixels (4 or 2 channels, the last being coverage) over the background,
-/// into a buffer from `pool` (which takes `pixels` back).
-fn composite(pixels: Vec<f32>, h: usize, w: usize, bg: Background, threads: Option<usize>, pool: &dyn Buffers) -> Result<Array> {
+/// A premultiplied pixel (its last value the coverage) made straight, in place.
+#[inline]
+fn make_straight(px: &mut [f32]) {
+    let (color, a) = px.split_at_mut(px.len() - 1);
+    if a[0] > 0.0 {
+        let inv = 1.0 / a[0];
+        color.iter_mut().for_each(|v| *v = (*v * inv).min(1.0));
+    }
+}
+
+/// Premultiplied pixels (`pixels` of them, the last channel coverage) made straight, in place.
+fn unpremultiply(values: &mut [f32], pixels: usize, threads: Option<usize>) -> Result<()> {
+    let c = values.len() / pixels;
+    par::pixels(threads, values, c, |_, chunk| chunk.chunks_exact_mut(c).for_each(make_straight))
+}
+
+/// Puts pixels (4 or 2 channels, the last being coverage; straight alpha, or premultiplied if
+/// `premultiplied`) over the background, into a buffer from `pool` (which takes `pixels` back);
+/// with a transparent background they are returned straight.
+fn composite(
+    mut pixels: Vec<f32>,
+    premultiplied: bool,
+    h: usize,
+    w: usize,
+    bg: Background,
+    threads: Option<usize>,
+    pool: &dyn Buffers,
+) -> Result<Array> {
     let c = pixels.len() / (h * w);
     match bg {
-        Background::Transparent => Array::new("image", vec![h, w, c], ArrayData::F32(pixels)),
+        Background::Transparent => {
+            if premultiplied {
+                unpremultiply(&mut pixels, h * w, threads)?;
+            }
+            Array::new("image", vec![h, w, c], ArrayData::F32(pixels))
+        }
         Background::Color(rgb) => {
-            let bg: Vec<f32> = if c == 4 { rgb.to_vec() } else { vec![(rgb[0] + rgb[1] + rgb[2]) / 3.0] };
             let mut out = buffers::f32s(pool, "image", h * w * (c - 1))?;
-            par::pixels(threads, &mut out, c - 1, |first, chunk| {
-                for (i, px) in chunk.chunks_exact_mut(c - 1).enumerate() {
-                    let src = &pixels[(first + i) * c..][..c];
-                    let a = src[c - 1];
-                    px.iter_mut().enumerate().for_each(|(k, v)| *v = src[k] * a + bg[k] * (1.0 - a));
-                }
-            })?;
+            if c == 4 {
+                over::<4>(&pixels, premultiplied, &rgb, threads, &mut out)?;
+            } else {
+                over::<2>(&pixels, premultiplied, &[(rgb[0] + rgb[1] + rgb[2]) / 3.0], threads, &mut out)?;
+            }
             pool.give_f32(pixels);
             let shape = if c == 4 { vec![h, w, 3] } else { vec![h, w] };
             Array::new("image", shape, ArrayData::F32(out))
         }
     }
+}
+
+/// `pixels` (`C` values a pixel, the last coverage) over the background colour `bg` into `out`
+/// (`C - 1` values a pixel): `v a + bg (1 - a)` of the straight values.
+fn over<const C: usize>(pixels: &[f32], premultiplied: bool, bg: &[f32], threads: Option<usize>, out: &mut [f32]) -> Result<()> {
+    par::pixels(threads, out, C - 1, |first, chunk| {
+        for (px, src) in chunk.chunks_exact_mut(C - 1).zip(pixels[first * C..].chunks_exact(C)) {
+            let mut src: [f32; C] = src.try_into().expect("C values");
+            if premultiplied {
+                make_straight(&mut src);
+            }
+            let a = src[C - 1];
+            for k in 0..C - 1 {
+                px[k] = src[k] * a + bg[k] * (1.0 - a);
+            }
+        }
+    })
 }

@@ -12,6 +12,7 @@ use crate::convert::{Indices, rows, to_numpy, with_index_rows};
 use crate::errors::{self, to_py};
 use crate::fragments::Fragments;
 use crate::gl_layout::row_order;
+use crate::pool::{self, Pooled, lend};
 
 /// The edge table of a triangle list (`persp_core::antialias::Topology`), built once.
 #[pyclass(frozen, name = "Topology", module = "persp._persp")]
@@ -62,9 +63,10 @@ fn pixels<'a, T: numpy::Element>(arr: &'a PyReadonlyArray3<'_, T>, arg: &str) ->
     arr.as_slice().map_err(|_| errors::not_contiguous(arg))
 }
 
-/// An `(H, W, C)` numpy array of `values`.
-fn image<'py, T: numpy::Element>(py: Python<'py>, shape: (usize, usize, usize), values: Vec<T>) -> PyResult<Bound<'py, PyAny>> {
-    Ok(to_numpy(py, shape, values)?.into_any())
+/// An `(H, W, C)` numpy array of `values`, lent from the output pool (`pool`): its memory goes
+/// back there when numpy frees it.
+fn image<'py, T: Pooled>(py: Python<'py>, shape: (usize, usize, usize), values: Vec<T>) -> PyResult<Bound<'py, PyAny>> {
+    Ok(lend(py, shape, values)?.into_any())
 }
 
 /// An `(N, 4)` numpy array of `values`.
@@ -175,8 +177,14 @@ impl IntoPosGrad for f64 {
     }
 }
 
-fn forward<C: Real>(input: Input<'_>, color: &[C], channels: usize, threads: Option<usize>) -> persp_core::Result<Vec<C>> {
-    dispatch!(input, |s| persp_core::antialias::antialias(s, color, channels, threads))
+/// The antialiased image, into a recycled buffer of the output pool (every value written) when it
+/// has one of that length.
+fn forward<C: Real + Pooled>(input: Input<'_>, color: &[C], channels: usize, threads: Option<usize>) -> persp_core::Result<Vec<C>> {
+    pool::recycled_or(
+        color.len(),
+        |out| dispatch!(input, |s| persp_core::antialias::antialias_into(s, color, channels, threads, out)),
+        || dispatch!(input, |s| persp_core::antialias::antialias(s, color, channels, threads)),
+    )
 }
 
 fn backward<C: Real>(

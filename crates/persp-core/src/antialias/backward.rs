@@ -37,10 +37,10 @@ pub fn antialias_backward<C: Real, P: Real, I: VertexIndex>(
     channels: usize,
     threads: Option<usize>,
 ) -> Result<AntialiasGrads<C, P>> {
-    let scene = Scene::new(input)?;
+    let pool = threads::pool(threads::thread_count(threads)?)?;
+    let scene = pool.install(|| Scene::new(input))?;
     scene.check_image("color", color, channels)?;
     scene.check_image("grad_out", grad_out, channels)?;
-    let pool = threads::pool(threads::thread_count(threads)?)?;
     let width = scene.width;
     let mut grad_color = grad_out.to_vec();
     let mut rows = scene.rows_of(&mut grad_color, channels);

@@ -54,9 +54,18 @@ impl BandHits {
         let hits = &mut self.hits;
         hits.clear();
         self.right.clear();
+        // Pairs of one triangle (most of them) are told apart by their ids alone, here, before
+        // the call that looks at the others.
+        let ids = scene.tri_id;
         for row in first_row..first_row + rows {
             let start = row * width;
-            self.right.extend((start..start + width - 1).map(|p| slot(hits, scene.pair(p, Axis::Right))));
+            let row_ids = &ids[start..start + width];
+            self.right.extend(
+                row_ids
+                    .windows(2)
+                    .enumerate()
+                    .map(|(i, pair)| if pair[0] == pair[1] { 0 } else { slot(hits, scene.pair(start + i, Axis::Right)) }),
+            );
             self.right.push(0);
         }
         self.down.clear();
@@ -67,7 +76,14 @@ impl BandHits {
         for row in first_row.saturating_sub(1)..first_row + rows {
             let start = row * width;
             if row + 1 < height {
-                self.down.extend((start..start + width).map(|p| slot(hits, scene.pair(p, Axis::Down))));
+                let (row_ids, below) = (&ids[start..start + width], &ids[start + width..start + 2 * width]);
+                self.down.extend(
+                    row_ids
+                        .iter()
+                        .zip(below)
+                        .enumerate()
+                        .map(|(i, (a, b))| if a == b { 0 } else { slot(hits, scene.pair(start + i, Axis::Down)) }),
+                );
             } else {
                 self.down.resize(self.down.len() + width, 0);
             }

@@ -34,7 +34,7 @@ use crate::gl_layout::RowOrder;
 use crate::input::VertexIndex;
 
 pub use backward::{AntialiasGrads, antialias_backward};
-pub use forward::{antialias, antialias_into};
+pub use forward::{antialias, antialias_in_place, antialias_into};
 pub use topology::{EdgeFace, Topology};
 
 /// A floating-point element type of colours, positions and gradients (`f32` or `f64`); all
@@ -101,7 +101,8 @@ pub(crate) struct Scene<'a> {
 }
 
 impl<'a> Scene<'a> {
-    /// Checks `input` (every mismatch names its argument) and projects the vertices.
+    /// Checks `input` (every mismatch names its argument) and projects the vertices, in parallel
+    /// on the current pool (call it inside the call's `install`).
     pub fn new<P: Real, I: VertexIndex>(input: Silhouettes<'a, P, I>) -> Result<Self> {
         let Silhouettes { frags, depth, pos, tri, topology, image_rows } = input;
         let res = frags.res;
@@ -119,7 +120,7 @@ impl<'a> Scene<'a> {
                 got: format!("{} vertices", pos.len()),
             });
         }
-        let moved = pos.par_iter().zip(&rasterized.pos).position_first(|(p, r)| p.iter().zip(r).any(|(&a, &b)| a.to_f64() as f32 != b));
+        let moved = crate::threads::position_first(pos, |v, p| p.iter().zip(&rasterized.pos[v]).any(|(&a, &b)| a.to_f64() as f32 != b));
         if let Some(v) = moved {
             return Err(Error::argument("pos", format!("vertex {v} is not the one that was rasterized (it must round to it in float32)")));
         }
@@ -130,10 +131,7 @@ impl<'a> Scene<'a> {
         {
             return Err(Error::argument("tri", format!("triangle {t} is not the one that was rasterized")));
         }
-        let triangles = tri.len() as i64;
-        if let Some(p) = frags.tri_id.par_iter().position_first(|&t| t < -1 || t as i64 >= triangles) {
-            return Err(frags.bad_tri_id(p));
-        }
+        frags.check_tri_ids()?;
         let topology = match topology {
             Some(topo) => {
                 topo.check(&tri)?;

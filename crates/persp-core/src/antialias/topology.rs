@@ -34,7 +34,13 @@ pub struct Topology {
 impl Topology {
     /// The edge table of `tri` (indices must be non-negative and fit in `u32`; which vertex array
     /// they index is checked when the table is used).
+    /// Built on the default pool ([`crate::threads::thread_count`] of `None`), as the call takes
+    /// no thread count.
     pub fn new<I: VertexIndex>(tri: &[[I; 3]]) -> Result<Self> {
+        crate::threads::pool(crate::threads::thread_count(None)?)?.install(|| Self::build(tri))
+    }
+
+    fn build<I: VertexIndex>(tri: &[[I; 3]]) -> Result<Self> {
         let tri = validate_indices("tri", "triangle", tri, MAX_VERTICES)?;
         // Keys (min, max, triangle, corner) are unique, so the unstable sort is deterministic.
         let mut keys: Vec<(u32, u32, u32, u8)> = Vec::with_capacity(tri.len() * 3);
@@ -96,13 +102,13 @@ impl Topology {
                 got: format!("one of {} triangles", self.triangle_count()),
             });
         }
-        let differs = |(t, c): (usize, &[u32; 3])| {
+        let differs = |t: usize, c: &[u32; 3]| {
             (0..3).any(|k| {
                 let (a, b) = (c[k], c[(k + 1) % 3]);
                 self.edges[self.tri_edges[t][k] as usize] != [a.min(b), a.max(b)]
             })
         };
-        match tri.par_iter().enumerate().position_first(differs) {
+        match crate::threads::position_first(tri, differs) {
             None => Ok(()),
             Some(t) => Err(Error::argument("topology", format!("was not built from this tri (triangle {t} differs)"))),
         }

@@ -25,7 +25,8 @@ use crate::pipeline::{Over, Target};
 pub const ROUNDING_BIAS: f64 = 16.0 * f32::EPSILON as f64;
 
 /// The distinct edges of `tri`, each once (as first met: `[i, j]` from the triangle's corners in
-/// order), in the order they are first met. Degenerate edges (`i == j`) are left out.
+/// order), in the order they are first met. Degenerate edges (`i == j`) are left out. Sorted on
+/// the current rayon pool (call it inside a pool's `install`).
 ///
 /// ```
 /// use persp_core::lines::mesh_edges;
@@ -81,19 +82,22 @@ pub fn draw_wireframe(mesh: &ClipMesh, res: Resolution, opts: &LineOptions, out:
             got: format!("fragments of {} primitives", prims.count()),
         });
     }
-    let segs = ClipSegments { pos: mesh.positions(), seg: mesh_edges(mesh.triangles()) };
     let reach = SQRT_2 * (opts.width.max(1.0) / 2.0 + 1.0 / ONE_PIXEL as f64);
-    let per_id: Vec<f64> = (0..triangles)
-        .into_par_iter()
-        .map(|t| {
-            let Some(planes) = prims.planes_of(t as u32) else { return 0.0 };
-            let z = mesh.triangles()[t].map(|v| f64::from(mesh.positions()[v as usize][2]));
-            // z/w = sum_i z_i q_i: its slopes per column and per row.
-            let dz_dcol: f64 = (0..3).map(|i| z[i] * planes.q[i].a).sum();
-            let dz_drow: f64 = (0..3).map(|i| z[i] * planes.q[i].b).sum();
-            reach * dz_dcol.abs().max(dz_drow.abs())
-        })
-        .collect();
+    let (segs, per_id) = crate::threads::pool(crate::threads::thread_count(opts.threads)?)?.install(|| {
+        let segs = ClipSegments { pos: mesh.positions(), seg: mesh_edges(mesh.triangles()) };
+        let per_id: Vec<f64> = (0..triangles)
+            .into_par_iter()
+            .map(|t| {
+                let Some(planes) = prims.planes_of(t as u32) else { return 0.0 };
+                let z = mesh.triangles()[t].map(|v| f64::from(mesh.positions()[v as usize][2]));
+                // z/w = sum_i z_i q_i: its slopes per column and per row.
+                let dz_dcol: f64 = (0..3).map(|i| z[i] * planes.q[i].a).sum();
+                let dz_drow: f64 = (0..3).map(|i| z[i] * planes.q[i].b).sum();
+                reach * dz_dcol.abs().max(dz_drow.abs())
+            })
+            .collect();
+        (segs, per_id)
+    });
     let over = Over { bias: opts.depth_bias + ROUNDING_BIAS, per_id: &per_id };
     draw_segments(&segs, res, opts, out, Target::Over(over), triangles)?.append_to(prims, mesh.positions());
     Ok(())

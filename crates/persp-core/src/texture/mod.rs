@@ -32,6 +32,7 @@ pub mod wrap;
 
 pub use gbuffer::{texture_fragments, texture_fragments_into};
 pub use sample::{Filter, Sampler, UvDerivatives, sample, sample_into};
+pub use srgb::linear_to_srgb_in_place;
 pub use wrap::Wrap;
 
 use crate::alloc;
@@ -185,8 +186,11 @@ impl Texture {
         Ok(Texture { channels, levels, origin: Origin::Levels })
     }
 
+    /// The texture on `base` with its mip chain, built on the default pool
+    /// ([`crate::threads::thread_count`] of `None`), as a texture takes no thread count.
     fn with_chain(base: Level, channels: usize, origin: Origin) -> Result<Self> {
-        Ok(Texture { channels, levels: mip::build_chain(base, channels)?, origin })
+        let pool = crate::threads::pool(crate::threads::thread_count(None)?)?;
+        Ok(Texture { channels, levels: pool.install(|| mip::build_chain(base, channels))?, origin })
     }
 
     pub fn width(&self) -> usize {

@@ -26,7 +26,7 @@ pub mod legend;
 pub mod sample;
 
 use glam::{DVec3, Vec3};
-use persp_core::texture::linear_to_srgb;
+use persp_core::texture::linear_to_srgb_in_place;
 
 use crate::camera::Camera;
 use crate::error::{IoError, Result};
@@ -185,7 +185,14 @@ pub fn needs_normal(shade: Shade) -> bool {
 pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade, threads: Option<usize>, out: &mut [f32]) -> Result<()> {
     let rotation = camera.view;
     let (eye, fwd) = (camera.eye(), camera.forward());
+    // The modes computed in linear light (the arm below), encoded to sRGB.
+    let lit = matches!(shade, Shade::Albedo | Shade::Lambert | Shade::Phong | Shade::Depth);
+    let lights = matches!(shade, Shade::Lambert | Shade::Phong | Shade::Depth) && !camera.is_orthographic();
     par::pixels(threads, out, 4, |first, chunk| {
+        let mut to_eye = Vec::new();
+        if lights {
+            towards_eye(s.position, eye, first..first + chunk.len() / 4, &mut to_eye);
+        }
         for (i, px) in chunk.chunks_exact_mut(4).enumerate() {
             let p = first + i;
             let t = s.tri_id[p];
@@ -210,8 +217,7 @@ pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade, threads: O
                         a
                     } else {
                         let n = normal();
-                        let pos = point(s.position, p);
-                        let l = if camera.is_orthographic() { -fwd } else { (eye - pos).normalize_or_zero() }.as_vec3();
+                        let l = if lights { to_eye[i] } else { (-fwd).as_vec3() };
                         let n = if n.dot(l) < 0.0 { -n } else { n };
                         let ndl = n.dot(l).max(0.0);
                         let mut c = a * (AMBIENT + (1.0 - AMBIENT) * ndl);
@@ -220,14 +226,60 @@ pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade, threads: O
                         }
                         c
                     };
-                    linear.to_array().map(linear_to_srgb)
+                    linear.to_array()
                 }
             };
-            // Weights may stray a few 1e-4 outside 0..1 at edges (coverage uses snapped vertices,
-            // weights the exact ones): keep colors in range.
-            px.copy_from_slice(&[rgb[0].clamp(0.0, 1.0), rgb[1].clamp(0.0, 1.0), rgb[2].clamp(0.0, 1.0), 1.0]);
+            if lit {
+                // Encoded below with the chunk (the encoding clamps to 0..1).
+                px.copy_from_slice(&[rgb[0], rgb[1], rgb[2], 1.0]);
+            } else {
+                // Weights may stray a few 1e-4 outside 0..1 at edges (coverage uses snapped
+                // vertices, weights the exact ones): keep colors in range.
+                px.copy_from_slice(&[rgb[0].clamp(0.0, 1.0), rgb[1].clamp(0.0, 1.0), rgb[2].clamp(0.0, 1.0), 1.0]);
+            }
+        }
+        if lit {
+            encode_covered(chunk);
         }
     })
+}
+
+/// The unit vector from each pixel of `pixels` to `eye` (zero where there is none) into `out`:
+/// `(eye - position).normalize_or_zero().as_vec3()`, the same operations as glam's in the same
+/// order, with the square roots and divisions of a batch in one plain loop (it vectorizes).
+fn towards_eye(position: &[f32], eye: DVec3, pixels: std::ops::Range<usize>, out: &mut Vec<Vec3>) {
+    const BATCH: usize = 64;
+    out.clear();
+    for start in pixels.clone().step_by(BATCH) {
+        let n = BATCH.min(pixels.end - start);
+        let (mut x, mut y, mut z, mut rcp) = ([0.0f64; BATCH], [0.0f64; BATCH], [0.0f64; BATCH], [0.0f64; BATCH]);
+        for k in 0..n {
+            let d = eye - point(position, start + k);
+            (x[k], y[k], z[k]) = (d.x, d.y, d.z);
+        }
+        for k in 0..BATCH {
+            rcp[k] = 1.0 / (x[k] * x[k] + y[k] * y[k] + z[k] * z[k]).sqrt();
+        }
+        out.extend((0..n).map(|k| {
+            let r = rcp[k];
+            if r.is_finite() && r > 0.0 { DVec3::new(x[k] * r, y[k] * r, z[k] * r).as_vec3() } else { Vec3::ZERO }
+        }));
+    }
+}
+
+/// The RGB of the covered pixels (alpha 1) of `rgba` sRGB-encoded, all at once (the encoding is
+/// vectorized); empty pixels, all zeros, encode to themselves and are left alone.
+fn encode_covered(rgba: &mut [f32]) {
+    let mut rgb = vec![0.0f32; rgba.len() / 4 * 3];
+    let mut n = 0;
+    for px in rgba.chunks_exact(4).filter(|px| px[3] != 0.0) {
+        rgb[n..n + 3].copy_from_slice(&px[..3]);
+        n += 3;
+    }
+    linear_to_srgb_in_place(&mut rgb[..n]);
+    for (px, encoded) in rgba.chunks_exact_mut(4).filter(|px| px[3] != 0.0).zip(rgb.chunks_exact(3)) {
+        px[..3].copy_from_slice(encoded);
+    }
 }
 
 /// Material diffuse x texture x vertex color at pixel `p` of triangle `t`.

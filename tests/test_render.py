@@ -227,3 +227,37 @@ def test_antialiased_coverage_is_the_exact_area_and_only_edges_change():
     same[1:-1, 1:-1] = (ids[1:-1, 1:-1] == ids[:-2, 1:-1]) & (ids[1:-1, 1:-1] == ids[2:, 1:-1]) & (ids[1:-1, 1:-1] == ids[1:-1, :-2]) & (ids[1:-1, 1:-1] == ids[1:-1, 2:])
     assert np.array_equal(smooth[same], aliased[same])
     assert not np.array_equal(smooth, aliased)
+
+
+def test_albedo_of_several_textured_materials_is_each_ones_texture():
+    """Three materials (two with textures of one colour each, one without) over three bands of
+    a plane: each covered pixel's albedo is its own material's diffuse x texel, sRGB-encoded
+    (the first textured material's texels are read as they are sampled, the second's from an
+    image sampled first: both paths are checked)."""
+    # Three quads side by side, each two triangles, facing the camera, of three heights (so that
+    # a texel read from another row than its pixel's meets an empty pixel somewhere).
+    pos, tri, uv, mid = [], [], [], []
+    for k in range(3):
+        x0, top = -1.5 + k, -1 + 0.6 * (k + 1)
+        base = len(pos)
+        pos += [[x0, -1, 0], [x0 + 1, -1, 0], [x0 + 1, top, 0], [x0, top, 0]]
+        uv += [[0, 1], [1, 1], [1, 0], [0, 0]]
+        tri += [[base, base + 1, base + 2], [base, base + 2, base + 3]]
+        mid += [k, k]
+    texel = lambda rgb: np.broadcast_to(np.array([*rgb, 255], np.uint8), (4, 4, 4)).copy()  # noqa: E731
+    materials = [
+        persp.Material(diffuse=(1, 1, 1, 1), texture=texel((200, 40, 10))),
+        persp.Material(diffuse=(0.5, 0.25, 1.0, 1.0)),
+        persp.Material(diffuse=(1, 0.5, 1, 1), texture=texel((30, 180, 90))),
+    ]
+    mesh = persp.Mesh(np.array(pos, np.float32), np.array(tri), uvs=np.array(uv, np.float32),
+                      material_ids=np.array(mid, np.int32), materials=materials)
+    cam = persp.Camera.look_at((0, 0, 4), (0, 0, 0), fov=60)
+    img, g = persp.render(mesh, cam, (96, 192), shade="albedo", gbuffer=True, aa=False)
+    decode = lambda v: np.where(v / 255 <= 0.04045, v / 255 / 12.92, ((v / 255 + 0.055) / 1.055) ** 2.4)  # noqa: E731
+    want = [decode(np.array([200, 40, 10])), np.array([0.5, 0.25, 1.0]), np.array([1, 0.5, 1]) * decode(np.array([30, 180, 90]))]
+    ids = g["tri_id"]
+    for k in range(3):
+        band = (ids == 2 * k) | (ids == 2 * k + 1)
+        assert band.sum() > 100, k
+        np.testing.assert_allclose(img[band], np.broadcast_to(srgb_encode(want[k]), (band.sum(), 3)), atol=2e-6, err_msg=f"material {k}")

@@ -345,9 +345,20 @@ impl<R: Fn(usize, Option<usize>)> FillRow<1, Vec<f32>> for BandRows<'_, R> {
     }
 }
 
-/// `out = w0 a0 + w1 a1 + w2 a2`, channel by channel.
+/// `out = w0 a0 + w1 a1 + w2 a2`, channel by channel: a pixel's value from its triangle's corner
+/// values `a0..a2` and its G-buffer weights `w` (perspective-correct already), bit for bit what
+/// [`interpolate`] writes there in mode `Perspective` (every build: no fused multiply-add), so
+/// that a caller needing a pixel's value once computes it on the spot rather than reading an
+/// interpolated image back.
+///
+/// ```
+/// use persp_core::interpolate::blend;
+/// let mut out = [0.0f32; 2];
+/// blend([0.25, 0.25, 0.5], &[4.0, 0.0], &[0.0, 8.0], &[2.0, 2.0], &mut out);
+/// assert_eq!(out, [2.0, 3.0]);
+/// ```
 #[inline(always)]
-pub(crate) fn blend(w: [f32; 3], a0: &[f32], a1: &[f32], a2: &[f32], out: &mut [f32]) {
+pub fn blend(w: [f32; 3], a0: &[f32], a1: &[f32], a2: &[f32], out: &mut [f32]) {
     for (((o, x0), x1), x2) in out.iter_mut().zip(a0).zip(a1).zip(a2) {
         *o = w[0] * x0 + w[1] * x1 + w[2] * x2;
     }

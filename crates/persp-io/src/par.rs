@@ -14,6 +14,13 @@ pub(crate) fn pixels<T: Send>(threads: Option<usize>, values: &mut [T], channels
     map_pixels(threads, values, channels, f).map(drop)
 }
 
+/// Runs `f(row, values)` on each row of `values` (`row_len` values a row), rows in parallel.
+pub(crate) fn rows<T: Send>(threads: Option<usize>, values: &mut [T], row_len: usize, f: impl Fn(usize, &mut [T]) + Sync) -> Result<()> {
+    let pool = persp_core::threads::pool(persp_core::threads::thread_count(threads)?)?;
+    pool.install(|| values.par_chunks_mut(row_len).enumerate().for_each(|(row, values)| f(row, values)));
+    Ok(())
+}
+
 /// [`pixels`], returning each chunk's result, in order.
 pub(crate) fn map_pixels<T: Send, R: Send>(
     threads: Option<usize>,

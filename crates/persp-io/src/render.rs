@@ -18,8 +18,8 @@ use crate::mesh::Mesh;
 use crate::par;
 use crate::prepared::Derived;
 use crate::shade::legend::Canvas;
-use crate::shade::sample::{self, Filter};
-use crate::shade::{self, Colormap, Shade, Surface};
+use crate::shade::sample::Filter;
+use crate::shade::{self, Colormap, Shade, Surface, Textures};
 
 pub mod outputs;
 pub use outputs::Outputs;
@@ -215,42 +215,26 @@ pub(crate) fn draw(
             None => interpolate(frags, tri, attr, InterpMode::Perspective, opts.threads)?,
         })
     };
-    let shows_depth = opts.shade == Shade::Depth || outputs.contains("view_depth");
-    let position = (outputs.contains("position") || shows_depth || shade::needs_position(opts.shade))
-        .then(|| interp(mesh.positions().as_flattened(), 3))
-        .transpose()?;
-    let normal = (outputs.contains("normal") || shade::needs_normal(opts.shade))
-        .then(|| shading_normals(mesh, derived, &frags, opts, pool, &interp))
-        .transpose()?;
-    // Only the lit shades read texels: the others skip sampling (and the mip chains).
-    let texels = match mesh.uvs() {
-        Some(u) if shade::reads_texels(opts.shade) => (0..mesh.materials().len())
-            .map(|k| -> Result<Option<Vec<f32>>> {
-                let Some(tex) = derived.texture(mesh, k)? else { return Ok(None) };
-                let mut out = buffers::f32s(pool, "texels", 4 * n)?;
-                sample::fragments_into(tex, frags, tri, u, opts.filter, opts.threads, &mut out)?;
-                Ok(Some(out))
-            })
-            .collect::<Result<Vec<_>>>()?,
-        _ => Vec::new(),
-    };
+    // Shading blends the per-vertex values it reads at each pixel itself: these images are
+    // computed only when asked for.
+    let position = outputs.contains("position").then(|| interp(mesh.positions().as_flattened(), 3)).transpose()?;
+    let normal = outputs.contains("normal").then(|| shading_normals(mesh, derived, &frags, opts, pool, &interp)).transpose()?;
     let uv = match mesh.uvs() {
-        Some(u) if outputs.contains("uv") || opts.shade == Shade::Uv => Some(interp(u.as_flattened(), 2)?),
+        Some(u) if outputs.contains("uv") => Some(interp(u.as_flattened(), 2)?),
         _ => None,
     };
-    let color = match mesh.colors() {
-        Some(c) if shade::reads_texels(opts.shade) => Some(interp(c.as_flattened(), 4)?),
+    let face_normals = if mesh.normals().is_none() && shade::needs_normal(opts.shade) { derived.face_normals(mesh) } else { &[] };
+    let surface = Surface { frags, mesh, face_normals };
+    // Only the lit shades read texels: the others skip sampling (and the mip chains).
+    let textures = match mesh.uvs() {
+        Some(uv) if shade::reads_texels(opts.shade) => Some(Textures {
+            per_material: (0..mesh.materials().len()).map(|k| derived.texture(mesh, k)).collect::<Result<_>>()?,
+            uv,
+            filter: opts.filter,
+        }),
         _ => None,
     };
-    let surface = Surface {
-        tri_id: &planes.tri_id,
-        bary: frags.bary,
-        position: position.as_deref().unwrap_or_default(),
-        normal: normal.as_deref().unwrap_or_default(),
-        uv: uv.as_deref(),
-        color: color.as_deref(),
-        texels: &texels,
-    };
+    let shows_depth = opts.shade == Shade::Depth || outputs.contains("view_depth");
     let (view_depth, depth_range) = if shows_depth {
         let mut d = buffers::f32s(pool, "view_depth", n)?;
         let range = shade::view_depth(&surface, camera, opts.threads, &mut d)?;
@@ -267,7 +251,7 @@ pub(crate) fn draw(
         }
         _ => {
             let mut out = buffers::f32s(pool, "image", 4 * n)?;
-            shade::shade(&surface, mesh, camera, opts.shade, opts.threads, &mut out)?;
+            shade::shade(&surface, camera, opts.shade, textures.as_ref(), opts.threads, pool, &mut out)?;
             out
         }
     };
@@ -277,10 +261,6 @@ pub(crate) fn draw(
         && let Some((near, far)) = depth_range
     {
         Canvas { rgba: &mut rgba, width: w, height: h }.depth_legend(near, far, shade::color::viridis);
-    }
-    texels.into_iter().flatten().for_each(|v| pool.give_f32(v));
-    if let Some(c) = color {
-        pool.give_f32(c);
     }
     // Antialiased, the image is premultiplied until it is composited.
     let mut premultiplied = false;
@@ -360,7 +340,7 @@ fn shading_normals(
     match mesh.normals() {
         Some(n) => {
             let mut v = interp(n.as_flattened(), 3)?;
-            par::pixels(opts.threads, &mut v, 3, |_, chunk| chunk.chunks_exact_mut(3).for_each(normalize))?;
+            par::pixels(opts.threads, &mut v, 3, |_, chunk| chunk.chunks_exact_mut(3).for_each(shade::normalize))?;
             Ok(v)
         }
         None => {
@@ -374,13 +354,6 @@ fn shading_normals(
             })?;
             Ok(v)
         }
-    }
-}
-
-fn normalize(v: &mut [f32]) {
-    let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    if len > 0.0 {
-        v.iter_mut().for_each(|c| *c /= len);
     }
 }
 

@@ -60,7 +60,7 @@ pub fn texture_fragments<I: VertexIndex>(
 ) -> Result<Vec<f32>> {
     // Zeroed pages come lazily from the allocator (calloc); ordinary stores suit them (`store`).
     let mut out = crate::alloc::zeroed("out", frags.res.pixels() * tex.channels())?;
-    run(tex, frags, tri, uv, sampler, exec.into(), &mut out, Stores::Cached)?;
+    run(tex, frags, tri, uv, sampler, exec.into(), Sink::Image { out: &mut out, stores: Stores::Cached })?;
     Ok(out)
 }
 
@@ -75,7 +75,50 @@ pub fn texture_fragments_into<I: VertexIndex>(
     exec: impl Into<Execution>,
     out: &mut [f32],
 ) -> Result<()> {
-    run(tex, frags, tri, uv, sampler, exec.into(), out, Stores::Streaming)
+    run(tex, frags, tri, uv, sampler, exec.into(), Sink::Image { out, stores: Stores::Streaming })
+}
+
+/// [`texture_fragments`] handed over a row at a time: `each_row(row, texels)` gets image row
+/// `row`'s `W * C` values (those [`texture_fragments`] gives there) in a buffer of the calling
+/// thread, rows in parallel and in no set order, so that a caller uses the texels while they are
+/// in cache instead of writing a whole image of them and reading it back. On an error (the
+/// same as [`texture_fragments`]') some rows may have been handed over already.
+///
+/// ```
+/// use std::sync::Mutex;
+/// use persp_core::texture::{ColorSpace, Sampler, Texture, texture_fragments, texture_fragments_rows};
+/// use persp_core::*;
+/// let pos = [[-1.0, -1.0, 0.0, 1.0], [1.0, -1.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]];
+/// let tri = [[0u32, 1, 2]];
+/// let frags = rasterize(&ClipMesh::new(&pos, &tri)?, Resolution::new(6, 8)?, &RasterOptions::default())?;
+/// let uv = [[0.0, 0.0], [1.0, 0.0], [0.5, 1.0]];
+/// let tex = Texture::from_u8(&[0, 255, 255, 0], 2, 2, 1, ColorSpace::Linear)?;
+/// let rows = Mutex::new(vec![Vec::new(); 6]);
+/// texture_fragments_rows(&tex, frags.view(), &tri, &uv, &Sampler::default(), None, &|row, texels| {
+///     rows.lock().unwrap()[row] = texels.to_vec();
+/// })?;
+/// let whole = texture_fragments(&tex, frags.view(), &tri, &uv, &Sampler::default(), None)?;
+/// assert_eq!(rows.into_inner().unwrap().concat(), whole);
+/// # Ok::<(), persp_core::Error>(())
+/// ```
+pub fn texture_fragments_rows<I: VertexIndex>(
+    tex: &Texture,
+    frags: FragmentsRef,
+    tri: &[[I; 3]],
+    uv: &[[f32; 2]],
+    sampler: &Sampler,
+    exec: impl Into<Execution>,
+    each_row: &(dyn Fn(usize, &[f32]) + Sync),
+) -> Result<()> {
+    run(tex, frags, tri, uv, sampler, exec.into(), Sink::Rows(each_row))
+}
+
+/// Where sampled rows go.
+enum Sink<'a> {
+    /// Into an `(H, W, C)` image, with these stores.
+    Image { out: &'a mut [f32], stores: Stores },
+    /// To a caller, row by row ([`texture_fragments_rows`]).
+    Rows(&'a (dyn Fn(usize, &[f32]) + Sync)),
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -86,14 +129,15 @@ fn run<I: VertexIndex>(
     uv: &[[f32; 2]],
     sampler: &Sampler,
     exec: Execution,
-    out: &mut [f32],
-    stores: Stores,
+    sink: Sink,
 ) -> Result<()> {
     sampler.check()?;
     check_finite("uv", uv)?;
     let tri = frags.rasterized_triangles("uv", tri, uv.len())?;
     let (height, width, c) = (frags.res.height(), frags.res.width(), tex.channels());
-    if out.len() != frags.res.pixels() * c {
+    if let Sink::Image { out, .. } = &sink
+        && out.len() != frags.res.pixels() * c
+    {
         return Err(Error::Shape {
             arg: "out",
             expected: format!("({height}, {width}, {c}) values"),
@@ -103,7 +147,7 @@ fn run<I: VertexIndex>(
     let faults = Faults { bad_id: AtomicUsize::new(usize::MAX), non_finite: AtomicUsize::new(usize::MAX) };
     let pool = threads::pool(threads::thread_count(exec.threads)?)?;
     let rows = Rows { frags, tri: &tri, uv, faults: &faults, simd: exec.simd };
-    pool.install(|| with_reader(tex, sampler, Pixels { rows, out, stores }));
+    pool.install(|| with_reader(tex, sampler, Pixels { rows, sink }));
     if let p @ 0..usize::MAX = faults.bad_id.into_inner() {
         return Err(frags.bad_tri_id(p));
     }
@@ -129,17 +173,25 @@ struct Faults {
 /// [`run`]'s work: every image row, in parallel.
 struct Pixels<'a> {
     rows: Rows<'a>,
-    out: &'a mut [f32],
-    stores: Stores,
+    sink: Sink<'a>,
 }
 
 impl SampleJob for Pixels<'_> {
     fn run<const C: usize, R: Sample<C>>(self, reader: &R) {
-        let Pixels { rows, out, stores } = self;
-        let width = rows.frags.res.width();
-        match stores {
-            Stores::Cached => out.par_chunks_mut(width * C).enumerate().for_each(|(row, dst)| rows.fill(reader, row, dst)),
-            Stores::Streaming => {
+        let Pixels { rows, sink } = self;
+        let (height, width) = (rows.frags.res.height(), rows.frags.res.width());
+        match sink {
+            Sink::Rows(each_row) => (0..height).into_par_iter().for_each_init(
+                || vec![0.0f32; width * C],
+                |stage, row| {
+                    rows.fill(reader, row, stage);
+                    each_row(row, stage);
+                },
+            ),
+            Sink::Image { out, stores: Stores::Cached } => {
+                out.par_chunks_mut(width * C).enumerate().for_each(|(row, dst)| rows.fill(reader, row, dst))
+            }
+            Sink::Image { out, stores: stores @ Stores::Streaming } => {
                 out.par_chunks_mut(width * C).enumerate().for_each_init(
                     || vec![0.0f32; width * C],
                     |stage, (row, dst)| {
@@ -186,18 +238,23 @@ impl Rows<'_> {
 
     /// Writes image row `row` into `dst` with the reads of `isa` (whose build the caller is
     /// compiled for).
+    ///
+    /// Samples are read in batches of [`BATCH`] that run across the row's triangles: a sample
+    /// depends on its own coordinates alone, and the runs of one triangle in a row of a dense
+    /// mesh are short, so batches per run would leave most samples outside the eight-at-a-time
+    /// reads (`quads8`) and their chains of work unoverlapped.
     #[inline(always)]
     fn fill_row<const C: usize, R: Sample<C>, S: Isa>(&self, isa: S, reader: &R, row: usize, dst: &mut [f32]) {
         let Rows { frags, tri, uv, faults, .. } = *self;
         let width = frags.res.width();
         let ids = &frags.tri_id[row * width..][..width];
         let bary = &frags.bary[row * width..][..width];
+        let mut batch = Batch::<C>::new();
         let mut non_finite = None;
         // Runs of pixels of one triangle share its corners and weight planes.
         for (t, cols) in id_runs(ids, 0..width) {
-            let (end, texels) = (cols.end, &mut dst[cols.start * C..cols.end * C]);
             if t < 0 || t as usize >= tri.len() {
-                texels.fill(0.0);
+                dst[cols.start * C..cols.end * C].fill(0.0);
                 if t != -1 {
                     faults.bad_id.fetch_min(row * width + cols.start, Ordering::Relaxed);
                 }
@@ -206,31 +263,95 @@ impl Rows<'_> {
             let corners = tri[t as usize].map(|v| uv[v as usize]);
             let (us, vs) = (corners.map(|c| c[0] as f64), corners.map(|c| c[1] as f64));
             let planes = frags.triangles.planes_of(t as u32);
-            // Batch by batch: coordinates and derivatives first, then the texture reads.
-            for (cols, texels) in cols.step_by(BATCH).map(|c| c..(c + BATCH).min(end)).zip(texels.chunks_mut(BATCH * C)) {
-                let (mut at, mut dx, mut dy) = ([[0.0f32; 2]; BATCH], [[0.0f32; 2]; BATCH], [[0.0f32; 2]; BATCH]);
-                let n = cols.len();
-                for (k, col) in cols.clone().enumerate() {
-                    blend(bary[col], &corners[0], &corners[1], &corners[2], &mut at[k]);
+            let mut start = cols.start;
+            while start < cols.end {
+                let (k, end) = (batch.len, cols.end.min(start + BATCH - batch.len));
+                for (at, col) in batch.at[k..].iter_mut().zip(start..end) {
+                    blend(bary[col], &corners[0], &corners[1], &corners[2], at);
                 }
                 // An edge-on triangle (no planes) covers no pixel; its derivatives stay zero.
-                if let Some(planes) = &planes {
-                    perspective_pair_gradients(planes, row, cols.clone(), us, vs, &mut dx, &mut dy);
+                match &planes {
+                    Some(planes) => perspective_pair_gradients(planes, row, start..end, us, vs, &mut batch.dx[k..], &mut batch.dy[k..]),
+                    None => {
+                        batch.dx[k..k + end - start].fill([0.0; 2]);
+                        batch.dy[k..k + end - start].fill([0.0; 2]);
+                    }
                 }
-                reader.sample_batch(isa, &at[..n], Some((&dx[..n], &dy[..n])), texels);
-                // Overflowed values (from huge per-vertex ones) were sampled harmlessly; they
-                // make the call an error. The whole batch is checked at once (it vectorizes),
-                // and searched only when it fails.
-                let finite = |v: &[[f32; 2]]| v.as_flattened().iter().fold(true, |all, x| all & x.is_finite());
-                if !(finite(&at[..n]) & finite(&dx[..n]) & finite(&dy[..n])) {
-                    let bad = (0..n).find(|&k| !(finite(&at[k..=k]) & finite(&dx[k..=k]) & finite(&dy[k..=k])));
-                    non_finite = non_finite.or(bad.map(|k| row * width + cols.start + k));
+                batch.push(start..end);
+                if batch.len == BATCH {
+                    non_finite = non_finite.or(batch.read(isa, reader, dst, row * width));
                 }
+                start = end;
             }
         }
+        non_finite = non_finite.or(batch.read(isa, reader, dst, row * width));
         if let Some(p) = non_finite {
             faults.non_finite.fetch_min(p, Ordering::Relaxed);
         }
+    }
+}
+
+/// Up to [`BATCH`] samples of one row gathered from its runs of covered pixels: their coordinates
+/// and derivatives, and the runs of columns they go to.
+struct Batch<const C: usize> {
+    at: [[f32; 2]; BATCH],
+    dx: [[f32; 2]; BATCH],
+    dy: [[f32; 2]; BATCH],
+    /// The row's columns the samples go to, in order (at most one run a sample).
+    runs: [std::ops::Range<usize>; BATCH],
+    run_count: usize,
+    len: usize,
+    texels: [[f32; C]; BATCH],
+}
+
+impl<const C: usize> Batch<C> {
+    fn new() -> Self {
+        Batch {
+            at: [[0.0; 2]; BATCH],
+            dx: [[0.0; 2]; BATCH],
+            dy: [[0.0; 2]; BATCH],
+            runs: std::array::from_fn(|_| 0..0),
+            run_count: 0,
+            len: 0,
+            texels: [[0.0; C]; BATCH],
+        }
+    }
+
+    /// Records that the samples just filled in go to columns `cols`.
+    #[inline(always)]
+    fn push(&mut self, cols: std::ops::Range<usize>) {
+        self.len += cols.len();
+        self.runs[self.run_count] = cols;
+        self.run_count += 1;
+    }
+
+    /// Reads the batch's samples into their columns of the row `dst` (whose first pixel is pixel
+    /// `first` of the image) and empties it; returns the first pixel whose coordinates or
+    /// derivatives overflowed (sampled harmlessly; they make the call an error). The whole
+    /// batch is checked at once (it vectorizes), and searched only when it fails.
+    #[inline(always)]
+    fn read<R: Sample<C>, S: Isa>(&mut self, isa: S, reader: &R, dst: &mut [f32], first: usize) -> Option<usize> {
+        let n = self.len;
+        if n == 0 {
+            return None;
+        }
+        reader.sample_batch(isa, &self.at[..n], Some((&self.dx[..n], &self.dy[..n])), self.texels[..n].as_flattened_mut());
+        let mut k = 0;
+        for cols in &self.runs[..self.run_count] {
+            dst[cols.start * C..cols.end * C].copy_from_slice(self.texels[k..k + cols.len()].as_flattened());
+            k += cols.len();
+        }
+        let finite = |v: &[[f32; 2]]| v.as_flattened().iter().fold(true, |all, x| all & x.is_finite());
+        let bad = if finite(&self.at[..n]) & finite(&self.dx[..n]) & finite(&self.dy[..n]) {
+            None
+        } else {
+            let sample = (0..n).find(|&k| !(finite(&self.at[k..=k]) & finite(&self.dx[k..=k]) & finite(&self.dy[k..=k])));
+            // The sample's column: its place among the runs' columns, in order.
+            let cols = self.runs[..self.run_count].iter().flat_map(|c| c.clone());
+            sample.and_then(|k| cols.clone().nth(k)).map(|col| first + col)
+        };
+        (self.len, self.run_count) = (0, 0);
+        bad
     }
 }
 

@@ -25,13 +25,19 @@ pub mod color;
 pub mod legend;
 pub mod sample;
 
-use glam::{DVec3, Vec3};
-use persp_core::texture::linear_to_srgb_in_place;
+use std::sync::Mutex;
 
+use glam::{DVec3, Vec3};
+use persp_core::FragmentsRef;
+use persp_core::interpolate::blend;
+use persp_core::texture::{self, linear_to_srgb_in_place};
+
+use crate::buffers::{self, Buffers};
 use crate::camera::Camera;
 use crate::error::{IoError, Result};
 use crate::mesh::Mesh;
 use crate::par;
+use sample::Filter;
 
 /// What the image shows (module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -110,22 +116,61 @@ pub const AMBIENT: f32 = 0.15;
 pub const SHININESS: i32 = 48;
 pub const SPECULAR: f32 = 0.35;
 
-/// The interpolated surface at every pixel, row-major; values at empty pixels are unused.
+/// What shading reads: the G-buffer and the mesh's per-vertex values, which each pixel blends on
+/// the spot (`persp_core::interpolate::blend`: the values `interpolate` gives, bit for bit)
+/// instead of reading interpolated images back (one pass over the image, not one per attribute).
 pub struct Surface<'a> {
-    pub tri_id: &'a [i32],
-    pub bary: &'a [[f32; 3]],
-    /// World position, 3 per pixel (empty where the render needs none: [`needs_position`]).
-    pub position: &'a [f32],
-    /// Unit world-space shading normal, 3 per pixel (empty where the render needs none:
+    pub frags: FragmentsRef<'a>,
+    pub mesh: &'a Mesh,
+    /// Per triangle, for a mesh without vertex normals (empty where the shade reads no normal:
     /// [`needs_normal`]).
-    pub normal: &'a [f32],
-    /// 2 per pixel, where the mesh has uvs.
-    pub uv: Option<&'a [f32]>,
-    /// 4 per pixel, where the mesh has vertex colors.
-    pub color: Option<&'a [f32]>,
-    /// Per material: its texture sampled at every covered pixel, RGBA (`sample::fragments_into`), where
-    /// it has one, the mesh has uvs and the shade reads texels ([`reads_texels`]).
-    pub texels: &'a [Option<Vec<f32>>],
+    pub face_normals: &'a [[f32; 3]],
+}
+
+impl Surface<'_> {
+    /// `values` (one per vertex) at pixel `p` of triangle `t`.
+    #[inline]
+    fn blend<const C: usize>(&self, values: &[[f32; C]], p: usize, t: usize) -> [f32; C] {
+        let [a, b, c] = self.mesh.triangles()[t].map(|v| &values[v as usize]);
+        let mut out = [0.0; C];
+        blend(self.frags.bary[p], a, b, c, &mut out);
+        out
+    }
+
+    /// The world position at pixel `p` of triangle `t`.
+    #[inline]
+    fn position(&self, p: usize, t: usize) -> [f32; 3] {
+        self.blend(self.mesh.positions(), p, t)
+    }
+
+    /// The unit world-space shading normal at pixel `p` of triangle `t` (module doc).
+    #[inline]
+    fn normal(&self, p: usize, t: usize) -> Vec3 {
+        match self.mesh.normals() {
+            Some(n) => {
+                let mut v = self.blend(n, p, t);
+                normalize(&mut v);
+                Vec3::from_array(v)
+            }
+            None => Vec3::from_array(self.face_normals[t]),
+        }
+    }
+}
+
+/// `v` scaled to unit length (left alone if zero).
+pub(crate) fn normalize(v: &mut [f32]) {
+    let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if len > 0.0 {
+        v.iter_mut().for_each(|c| *c /= len);
+    }
+}
+
+/// The textures the lit shades read (where the mesh has uvs): per material its prepared
+/// texture, `None` where it has none, sampled at the vertices' `uv` with `filter`.
+pub struct Textures<'a> {
+    pub per_material: Vec<Option<&'a texture::Texture>>,
+    pub uv: &'a [[f32; 2]],
+    pub filter: Filter,
 }
 
 /// Checks that the mesh has what `shade` needs.
@@ -143,11 +188,12 @@ pub fn view_depth(s: &Surface, camera: &Camera, threads: Option<usize>, out: &mu
         let mut range: Option<(f32, f32)> = None;
         for (i, d) in depth.iter_mut().enumerate() {
             let p = first + i;
-            if s.tri_id[p] < 0 {
+            let t = s.frags.tri_id[p];
+            if t < 0 {
                 *d = 0.0;
                 continue;
             }
-            *d = (point(s.position, p) - eye).dot(fwd) as f32;
+            *d = (Vec3::from_array(s.position(p, t as usize)).as_dvec3() - eye).dot(fwd) as f32;
             range = Some(widen(range, *d, *d));
         }
         range
@@ -160,18 +206,9 @@ fn widen(range: Option<(f32, f32)>, lo: f32, hi: f32) -> (f32, f32) {
     range.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi)))
 }
 
-fn point(v: &[f32], p: usize) -> DVec3 {
-    DVec3::new(v[3 * p] as f64, v[3 * p + 1] as f64, v[3 * p + 2] as f64)
-}
-
 /// Whether `shade` reads the material textures (the lit modes and albedo; the others show data).
 pub fn reads_texels(shade: Shade) -> bool {
     matches!(shade, Shade::Albedo | Shade::Lambert | Shade::Phong)
-}
-
-/// Whether `shade` reads the world position (the lit modes: the light is at the eye).
-pub fn needs_position(shade: Shade) -> bool {
-    matches!(shade, Shade::Lambert | Shade::Phong)
 }
 
 /// Whether `shade` reads the shading normal.
@@ -181,67 +218,152 @@ pub fn needs_normal(shade: Shade) -> bool {
 
 /// The RGBA image (alpha 1 where covered, 0 elsewhere) for one of the color modes into `out`
 /// (4 values a pixel), the lit ones sRGB-encoded (module doc); depth goes through
-/// [`depth_image`]. Pixels are independent, so they are shaded in parallel on `threads`.
-pub fn shade(s: &Surface, mesh: &Mesh, camera: &Camera, shade: Shade, threads: Option<usize>, out: &mut [f32]) -> Result<()> {
-    let rotation = camera.view;
-    let (eye, fwd) = (camera.eye(), camera.forward());
-    // The modes computed in linear light (the arm below), encoded to sRGB.
-    let lit = matches!(shade, Shade::Albedo | Shade::Lambert | Shade::Phong | Shade::Depth);
-    let lights = matches!(shade, Shade::Lambert | Shade::Phong | Shade::Depth) && !camera.is_orthographic();
-    par::pixels(threads, out, 4, |first, chunk| {
-        let mut to_eye = Vec::new();
-        if lights {
-            towards_eye(s.position, eye, first..first + chunk.len() / 4, &mut to_eye);
+/// [`depth_image`]. Rows are independent, so they are shaded in parallel on `threads`; the lit
+/// modes read the first textured material's texels row by row as they are sampled
+/// (`texture_fragments_rows`: no image of them is written and read back), any other material's
+/// from an image sampled beforehand into a buffer of `pool`.
+#[allow(clippy::too_many_arguments)]
+pub fn shade(
+    s: &Surface,
+    camera: &Camera,
+    shade: Shade,
+    textures: Option<&Textures>,
+    threads: Option<usize>,
+    pool: &dyn Buffers,
+    out: &mut [f32],
+) -> Result<()> {
+    let frags = s.frags;
+    let width = 4 * frags.res.width();
+    let lighting = Lighting::new(camera, shade);
+    let textured: Vec<(usize, &texture::Texture)> = match textures {
+        Some(t) if reads_texels(shade) => t.per_material.iter().enumerate().filter_map(|(k, tex)| Some((k, (*tex)?))).collect(),
+        _ => Vec::new(),
+    };
+    let mut planes: Vec<Option<Vec<f32>>> = vec![None; s.mesh.materials().len()];
+    let result = (|| {
+        // The first textured material streams its rows; the others are sampled first.
+        for &(k, tex) in textured.iter().skip(1) {
+            let textures = textures.expect("textured materials come from `textures`");
+            let mut plane = buffers::f32s(pool, "texels", 4 * frags.res.pixels())?;
+            sample::fragments_into(tex, frags, s.mesh.triangles(), textures.uv, textures.filter, threads, &mut plane)?;
+            planes[k] = Some(plane);
         }
-        for (i, px) in chunk.chunks_exact_mut(4).enumerate() {
-            let p = first + i;
-            let t = s.tri_id[p];
-            if t < 0 {
-                px.fill(0.0);
-                continue;
+        match (textured.first(), textures) {
+            (Some(&(k, tex)), Some(textures)) => {
+                let rows: Vec<Mutex<&mut [f32]>> = out.chunks_mut(width).map(Mutex::new).collect();
+                sample::fragments_rows(tex, frags, s.mesh.triangles(), textures.uv, textures.filter, threads, &|row, texels| {
+                    let mut dst = rows[row].lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+                    shade_row(s, &lighting, row, &row_texels(&planes, row, width, Some((k, texels))), &mut dst);
+                })
             }
-            let normal = || point(s.normal, p).as_vec3();
-            let rgb: [f32; 3] = match shade {
-                Shade::Normals => (normal() * 0.5 + 0.5).to_array(),
-                Shade::NormalsCamera => (rotation.transform_vector3(normal().as_dvec3()).as_vec3() * 0.5 + 0.5).to_array(),
-                Shade::Uv => {
-                    let uv = &s.uv.expect("checked by `check`")[2 * p..2 * p + 2];
-                    [uv[0] - uv[0].floor(), uv[1] - uv[1].floor(), 0.0]
-                }
-                Shade::Triangle => color::id_color(t as u32),
-                Shade::Bary => s.bary[p],
-                Shade::Albedo | Shade::Lambert | Shade::Phong | Shade::Depth => {
-                    let a = albedo(s, mesh, p, t as usize);
-                    let a = Vec3::new(a[0], a[1], a[2]);
-                    let linear = if shade == Shade::Albedo {
-                        a
-                    } else {
-                        let n = normal();
-                        let l = if lights { to_eye[i] } else { (-fwd).as_vec3() };
-                        let n = if n.dot(l) < 0.0 { -n } else { n };
-                        let ndl = n.dot(l).max(0.0);
-                        let mut c = a * (AMBIENT + (1.0 - AMBIENT) * ndl);
-                        if shade == Shade::Phong {
-                            c += Vec3::splat(SPECULAR * ndl.powi(SHININESS));
-                        }
-                        c
-                    };
-                    linear.to_array()
-                }
-            };
-            if lit {
-                // Encoded below with the chunk (the encoding clamps to 0..1).
-                px.copy_from_slice(&[rgb[0], rgb[1], rgb[2], 1.0]);
-            } else {
-                // Weights may stray a few 1e-4 outside 0..1 at edges (coverage uses snapped
-                // vertices, weights the exact ones): keep colors in range.
-                px.copy_from_slice(&[rgb[0].clamp(0.0, 1.0), rgb[1].clamp(0.0, 1.0), rgb[2].clamp(0.0, 1.0), 1.0]);
+            _ => par::rows(threads, out, width, |row, dst| shade_row(s, &lighting, row, &row_texels(&planes, row, width, None), dst)),
+        }
+    })();
+    planes.into_iter().flatten().for_each(|p| pool.give_f32(p));
+    result
+}
+
+/// Image row `row` (`width` values) of each material's texel image in `planes`, and of the
+/// streamed texels `(material, row)`.
+fn row_texels<'a>(
+    planes: &'a [Option<Vec<f32>>],
+    row: usize,
+    width: usize,
+    streamed: Option<(usize, &'a [f32])>,
+) -> Vec<Option<&'a [f32]>> {
+    let mut texels: Vec<Option<&[f32]>> = planes.iter().map(|p| p.as_deref().map(|p| &p[row * width..][..width])).collect();
+    if let Some((k, row)) = streamed {
+        texels[k] = Some(row);
+    }
+    texels
+}
+
+/// What the shading of every pixel shares: the mode and the camera's light.
+struct Lighting {
+    shade: Shade,
+    rotation: glam::DMat4,
+    eye: DVec3,
+    /// The light direction of an orthographic camera (towards it).
+    backward: Vec3,
+    /// Whether the mode computes in linear light (and is sRGB-encoded).
+    lit: bool,
+    /// Whether the light is at the eye of a perspective camera (its direction varies per pixel).
+    lights: bool,
+}
+
+impl Lighting {
+    fn new(camera: &Camera, shade: Shade) -> Lighting {
+        Lighting {
+            shade,
+            rotation: camera.view,
+            eye: camera.eye(),
+            backward: (-camera.forward()).as_vec3(),
+            lit: matches!(shade, Shade::Albedo | Shade::Lambert | Shade::Phong | Shade::Depth),
+            lights: matches!(shade, Shade::Lambert | Shade::Phong | Shade::Depth) && !camera.is_orthographic(),
+        }
+    }
+}
+
+/// Image row `row` of [`shade`] into `out` (4 values a pixel), with `texels[k]` the row's texels
+/// of material `k` where it has a texture the mode reads.
+fn shade_row(s: &Surface, light: &Lighting, row: usize, texels: &[Option<&[f32]>], out: &mut [f32]) {
+    let width = s.frags.res.width();
+    let first = row * width;
+    let ids = &s.frags.tri_id[first..first + width];
+    let mut to_eye = Vec::new();
+    if light.lights {
+        let mut position = vec![0.0f32; 3 * width];
+        for (col, &t) in ids.iter().enumerate().filter(|(_, t)| **t >= 0) {
+            position[3 * col..3 * col + 3].copy_from_slice(&s.position(first + col, t as usize));
+        }
+        towards_eye(&position, light.eye, 0..width, &mut to_eye);
+    }
+    for (col, (px, &t)) in out.chunks_exact_mut(4).zip(ids).enumerate() {
+        if t < 0 {
+            px.fill(0.0);
+            continue;
+        }
+        let (p, t) = (first + col, t as usize);
+        let rgb: [f32; 3] = match light.shade {
+            Shade::Normals => (s.normal(p, t) * 0.5 + 0.5).to_array(),
+            Shade::NormalsCamera => (light.rotation.transform_vector3(s.normal(p, t).as_dvec3()).as_vec3() * 0.5 + 0.5).to_array(),
+            Shade::Uv => {
+                let uv = s.blend(s.mesh.uvs().expect("checked by `check`"), p, t);
+                [uv[0] - uv[0].floor(), uv[1] - uv[1].floor(), 0.0]
             }
+            Shade::Triangle => color::id_color(t as u32),
+            Shade::Bary => s.frags.bary[p],
+            Shade::Albedo | Shade::Lambert | Shade::Phong | Shade::Depth => {
+                let a = albedo(s, p, t, texels, col);
+                let a = Vec3::new(a[0], a[1], a[2]);
+                let linear = if light.shade == Shade::Albedo {
+                    a
+                } else {
+                    let n = s.normal(p, t);
+                    let l = if light.lights { to_eye[col] } else { light.backward };
+                    let n = if n.dot(l) < 0.0 { -n } else { n };
+                    let ndl = n.dot(l).max(0.0);
+                    let mut c = a * (AMBIENT + (1.0 - AMBIENT) * ndl);
+                    if light.shade == Shade::Phong {
+                        c += Vec3::splat(SPECULAR * ndl.powi(SHININESS));
+                    }
+                    c
+                };
+                linear.to_array()
+            }
+        };
+        if light.lit {
+            // Encoded below with the row (the encoding clamps to 0..1).
+            px.copy_from_slice(&[rgb[0], rgb[1], rgb[2], 1.0]);
+        } else {
+            // Weights may stray a few 1e-4 outside 0..1 at edges (coverage uses snapped
+            // vertices, weights the exact ones): keep colors in range.
+            px.copy_from_slice(&[rgb[0].clamp(0.0, 1.0), rgb[1].clamp(0.0, 1.0), rgb[2].clamp(0.0, 1.0), 1.0]);
         }
-        if lit {
-            encode_covered(chunk);
-        }
-    })
+    }
+    if light.lit {
+        encode_covered(out);
+    }
 }
 
 /// The unit vector from each pixel of `pixels` to `eye` (zero where there is none) into `out`:
@@ -267,6 +389,10 @@ fn towards_eye(position: &[f32], eye: DVec3, pixels: std::ops::Range<usize>, out
     }
 }
 
+fn point(v: &[f32], p: usize) -> DVec3 {
+    DVec3::new(v[3 * p] as f64, v[3 * p + 1] as f64, v[3 * p + 2] as f64)
+}
+
 /// The RGB of the covered pixels (alpha 1) of `rgba` sRGB-encoded, all at once (the encoding is
 /// vectorized); empty pixels, all zeros, encode to themselves and are left alone.
 fn encode_covered(rgba: &mut [f32]) {
@@ -282,16 +408,19 @@ fn encode_covered(rgba: &mut [f32]) {
     }
 }
 
-/// Material diffuse x texture x vertex color at pixel `p` of triangle `t`.
-fn albedo(s: &Surface, mesh: &Mesh, p: usize, t: usize) -> [f32; 4] {
+/// Material diffuse x texture x vertex color at pixel `p` (column `col` of its row, whose texels
+/// per material are `texels`) of triangle `t`.
+fn albedo(s: &Surface, p: usize, t: usize, texels: &[Option<&[f32]>], col: usize) -> [f32; 4] {
+    let mesh = s.mesh;
     let material = mesh.material_ids()[t] as usize;
     let mut c = mesh.materials()[material].diffuse;
-    if let Some(Some(texels)) = s.texels.get(material) {
-        let texel = &texels[4 * p..4 * p + 4];
+    if let Some(Some(texels)) = texels.get(material) {
+        let texel = &texels[4 * col..4 * col + 4];
         c = std::array::from_fn(|k| c[k] * texel[k]);
     }
-    if let Some(col) = s.color {
-        c = std::array::from_fn(|k| c[k] * col[4 * p + k]);
+    if let Some(colors) = mesh.colors() {
+        let v = s.blend(colors, p, t);
+        c = std::array::from_fn(|k| c[k] * v[k]);
     }
     c
 }

@@ -28,6 +28,24 @@ pub fn fragments_into(
     threads: Option<usize>,
     out: &mut [f32],
 ) -> crate::Result<()> {
-    let sampler = Sampler { filter, wrap: [Wrap::Repeat; 2], ..Sampler::default() };
-    Ok(texture::texture_fragments_into(tex, frags, tri, uv, &sampler, threads, out)?)
+    Ok(texture::texture_fragments_into(tex, frags, tri, uv, &sampler(filter), threads, out)?)
+}
+
+/// [`fragments_into`] handed over a row at a time to `each_row(row, texels)`, rows in parallel
+/// (`texture_fragments_rows`).
+pub fn fragments_rows(
+    tex: &texture::Texture,
+    frags: FragmentsRef,
+    tri: &[[u32; 3]],
+    uv: &[[f32; 2]],
+    filter: Filter,
+    threads: Option<usize>,
+    each_row: &(dyn Fn(usize, &[f32]) + Sync),
+) -> crate::Result<()> {
+    Ok(texture::texture_fragments_rows(tex, frags, tri, uv, &sampler(filter), threads, each_row)?)
+}
+
+/// How a mesh texture is read: `filter`, repeating on both axes (the usual for mesh uvs).
+fn sampler(filter: Filter) -> Sampler {
+    Sampler { filter, wrap: [Wrap::Repeat; 2], ..Sampler::default() }
 }

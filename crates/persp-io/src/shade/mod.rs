@@ -245,16 +245,25 @@ pub fn shade(
         for &(k, tex) in textured.iter().skip(1) {
             let textures = textures.expect("textured materials come from `textures`");
             let mut plane = buffers::f32s(pool, "texels", 4 * frags.res.pixels())?;
-            sample::fragments_into(tex, frags, s.mesh.triangles(), textures.uv, textures.filter, threads, &mut plane)?;
+            texture::texture_fragments_into(
+                tex,
+                frags,
+                s.mesh.triangles(),
+                textures.uv,
+                &sample::sampler(textures.filter),
+                threads,
+                &mut plane,
+            )?;
             planes[k] = Some(plane);
         }
         match (textured.first(), textures) {
             (Some(&(k, tex)), Some(textures)) => {
                 let rows: Vec<Mutex<&mut [f32]>> = out.chunks_mut(width).map(Mutex::new).collect();
-                sample::fragments_rows(tex, frags, s.mesh.triangles(), textures.uv, textures.filter, threads, &|row, texels| {
+                let sampler = sample::sampler(textures.filter);
+                Ok(texture::texture_fragments_rows(tex, frags, s.mesh.triangles(), textures.uv, &sampler, threads, &|row, texels| {
                     let mut dst = rows[row].lock().unwrap_or_else(|poisoned| poisoned.into_inner());
                     shade_row(s, &lighting, row, &row_texels(&planes, row, width, Some((k, texels))), &mut dst);
-                })
+                })?)
             }
             _ => par::rows(threads, out, width, |row, dst| shade_row(s, &lighting, row, &row_texels(&planes, row, width, None), dst)),
         }

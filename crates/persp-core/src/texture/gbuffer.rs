@@ -78,14 +78,15 @@ pub fn texture_fragments_into<I: VertexIndex>(
     run(tex, frags, tri, uv, sampler, exec.into(), Sink::Image { out, stores: Stores::Streaming })
 }
 
-/// [`texture_fragments`] handed over a row at a time: `each_row(row, texels)` gets image row
-/// `row`'s `W * C` values (those [`texture_fragments`] gives there) in a buffer of the calling
-/// thread, rows in parallel and in no set order, so that a caller uses the texels while they are
-/// in cache instead of writing a whole image of them and reading it back. On an error (the
-/// same as [`texture_fragments`]') some rows may have been handed over already.
+/// [`texture_fragments`] handed over a row at a time, with the caller's output row it goes
+/// into: `out` is cut into `H` rows of equal length (a multiple of `H` values, at least one a
+/// row), and `each_row(row, texels, out_row)` gets image row `row`'s `W * C` values (those
+/// [`texture_fragments`] gives there) in a buffer of the calling thread, with row `row` of `out`,
+/// rows in parallel and in no set order, so that a caller turns the texels into its output while
+/// they are in cache instead of writing a whole image of them and reading it back. On an error
+/// (the same as [`texture_fragments`]') some rows may have been handed over already.
 ///
 /// ```
-/// use std::sync::Mutex;
 /// use persp_core::texture::{ColorSpace, Sampler, Texture, texture_fragments, texture_fragments_rows};
 /// use persp_core::*;
 /// let pos = [[-1.0, -1.0, 0.0, 1.0], [1.0, -1.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]];
@@ -93,14 +94,17 @@ pub fn texture_fragments_into<I: VertexIndex>(
 /// let frags = rasterize(&ClipMesh::new(&pos, &tri)?, Resolution::new(6, 8)?, &RasterOptions::default())?;
 /// let uv = [[0.0, 0.0], [1.0, 0.0], [0.5, 1.0]];
 /// let tex = Texture::from_u8(&[0, 255, 255, 0], 2, 2, 1, ColorSpace::Linear)?;
-/// let rows = Mutex::new(vec![Vec::new(); 6]);
-/// texture_fragments_rows(&tex, frags.view(), &tri, &uv, &Sampler::default(), None, &|row, texels| {
-///     rows.lock().unwrap()[row] = texels.to_vec();
+/// // Each texel doubled, into an output of the texture's shape.
+/// let mut doubled = vec![0.0f32; 6 * 8];
+/// texture_fragments_rows(&tex, frags.view(), &tri, &uv, &Sampler::default(), None, &mut doubled, &|_, texels, out| {
+///     out.iter_mut().zip(texels).for_each(|(o, t)| *o = 2.0 * t);
 /// })?;
 /// let whole = texture_fragments(&tex, frags.view(), &tri, &uv, &Sampler::default(), None)?;
-/// assert_eq!(rows.into_inner().unwrap().concat(), whole);
+/// assert_eq!(doubled, whole.iter().map(|t| 2.0 * t).collect::<Vec<_>>());
+/// assert!(texture_fragments_rows(&tex, frags.view(), &tri, &uv, &Sampler::default(), None, &mut [0.0; 7], &|_, _, _| ()).is_err());
 /// # Ok::<(), persp_core::Error>(())
 /// ```
+#[allow(clippy::too_many_arguments)]
 pub fn texture_fragments_rows<I: VertexIndex>(
     tex: &Texture,
     frags: FragmentsRef,
@@ -108,17 +112,21 @@ pub fn texture_fragments_rows<I: VertexIndex>(
     uv: &[[f32; 2]],
     sampler: &Sampler,
     exec: impl Into<Execution>,
-    each_row: &(dyn Fn(usize, &[f32]) + Sync),
+    out: &mut [f32],
+    each_row: &EachRow<'_>,
 ) -> Result<()> {
-    run(tex, frags, tri, uv, sampler, exec.into(), Sink::Rows(each_row))
+    run(tex, frags, tri, uv, sampler, exec.into(), Sink::Rows { out, each_row })
 }
+
+/// What [`texture_fragments_rows`] calls per row: `(row, texels, out_row)`.
+pub type EachRow<'a> = dyn Fn(usize, &[f32], &mut [f32]) + Sync + 'a;
 
 /// Where sampled rows go.
 enum Sink<'a> {
     /// Into an `(H, W, C)` image, with these stores.
     Image { out: &'a mut [f32], stores: Stores },
-    /// To a caller, row by row ([`texture_fragments_rows`]).
-    Rows(&'a (dyn Fn(usize, &[f32]) + Sync)),
+    /// To a caller, row by row with its output rows ([`texture_fragments_rows`]).
+    Rows { out: &'a mut [f32], each_row: &'a EachRow<'a> },
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -135,14 +143,19 @@ fn run<I: VertexIndex>(
     check_finite("uv", uv)?;
     let tri = frags.rasterized_triangles("uv", tri, uv.len())?;
     let (height, width, c) = (frags.res.height(), frags.res.width(), tex.channels());
-    if let Sink::Image { out, .. } = &sink
-        && out.len() != frags.res.pixels() * c
-    {
-        return Err(Error::Shape {
-            arg: "out",
-            expected: format!("({height}, {width}, {c}) values"),
-            got: format!("{} values", out.len()),
-        });
+    let fits = match &sink {
+        Sink::Image { out, .. } => out.len() == frags.res.pixels() * c,
+        Sink::Rows { out, .. } => !out.is_empty() && out.len() % height == 0,
+    };
+    if !fits {
+        let expected = match &sink {
+            Sink::Image { .. } => format!("({height}, {width}, {c}) values"),
+            Sink::Rows { .. } => format!("a positive multiple of the {height} rows"),
+        };
+        let got = match &sink {
+            Sink::Image { out, .. } | Sink::Rows { out, .. } => format!("{} values", out.len()),
+        };
+        return Err(Error::Shape { arg: "out", expected, got });
     }
     let faults = Faults { bad_id: AtomicUsize::new(usize::MAX), non_finite: AtomicUsize::new(usize::MAX) };
     let pool = threads::pool(threads::thread_count(exec.threads)?)?;
@@ -181,11 +194,11 @@ impl SampleJob for Pixels<'_> {
         let Pixels { rows, sink } = self;
         let (height, width) = (rows.frags.res.height(), rows.frags.res.width());
         match sink {
-            Sink::Rows(each_row) => (0..height).into_par_iter().for_each_init(
+            Sink::Rows { out, each_row } => out.par_chunks_mut(out.len() / height).enumerate().for_each_init(
                 || vec![0.0f32; width * C],
-                |stage, row| {
+                |stage, (row, dst)| {
                     rows.fill(reader, row, stage);
-                    each_row(row, stage);
+                    each_row(row, stage, dst);
                 },
             ),
             Sink::Image { out, stores: Stores::Cached } => {

@@ -30,7 +30,7 @@ pub mod sample;
 mod srgb;
 pub mod wrap;
 
-pub use gbuffer::{texture_fragments, texture_fragments_into, texture_fragments_rows};
+pub use gbuffer::{EachRow, texture_fragments, texture_fragments_into, texture_fragments_rows};
 pub use sample::{Filter, Sampler, UvDerivatives, sample, sample_into};
 pub use srgb::linear_to_srgb_in_place;
 pub use wrap::Wrap;

@@ -25,8 +25,6 @@ pub mod color;
 pub mod legend;
 pub mod sample;
 
-use std::sync::Mutex;
-
 use glam::{DVec3, Vec3};
 use persp_core::FragmentsRef;
 use persp_core::interpolate::blend;
@@ -258,12 +256,17 @@ pub fn shade(
         }
         match (textured.first(), textures) {
             (Some(&(k, tex)), Some(textures)) => {
-                let rows: Vec<Mutex<&mut [f32]>> = out.chunks_mut(width).map(Mutex::new).collect();
                 let sampler = sample::sampler(textures.filter);
-                Ok(texture::texture_fragments_rows(tex, frags, s.mesh.triangles(), textures.uv, &sampler, threads, &|row, texels| {
-                    let mut dst = rows[row].lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-                    shade_row(s, &lighting, row, &row_texels(&planes, row, width, Some((k, texels))), &mut dst);
-                })?)
+                Ok(texture::texture_fragments_rows(
+                    tex,
+                    frags,
+                    s.mesh.triangles(),
+                    textures.uv,
+                    &sampler,
+                    threads,
+                    out,
+                    &|row, texels, dst| shade_row(s, &lighting, row, &row_texels(&planes, row, width, Some((k, texels))), dst),
+                )?)
             }
             _ => par::rows(threads, out, width, |row, dst| shade_row(s, &lighting, row, &row_texels(&planes, row, width, None), dst)),
         }

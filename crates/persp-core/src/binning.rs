@@ -62,8 +62,8 @@ impl TileBins<'_> {
     }
 }
 
-/// One batch's bin entries, grouped by row of tiles: the first step of [`bin_pieces`], kept
-/// between calls for its memory.
+/// One batch's bin entries, grouped by row of tiles: the first step of binning, taken by each
+/// batch right after its setup (while its pieces are in cache); kept between calls for its memory.
 #[derive(Debug, Default)]
 pub struct StagedBatch {
     /// `(tile, entry)` pairs in piece order.
@@ -78,7 +78,7 @@ impl StagedBatch {
     /// Lists the batch's pairs and groups them by tile row with a counting sort (stable, so
     /// pieces stay in order within each row; linear time, where a comparison sort of a dense
     /// mesh's million entries cost a fifth of the frame).
-    fn stage(&mut self, grid: TileGrid, batch_index: usize, batch: &SetupBatch) {
+    pub fn stage(&mut self, grid: TileGrid, batch_index: usize, batch: &SetupBatch) {
         self.pairs.clear();
         for (local, piece) in batch.coverage.iter().enumerate() {
             push_tiles(grid, piece, BinEntry::new(batch_index, local), &mut self.pairs);
@@ -107,18 +107,15 @@ impl StagedBatch {
     }
 }
 
-/// Bins the pieces of `batches` (in order) into the tiles of `grid`, reusing the lists in `bins`
-/// and `staged` (one per batch). Runs in parallel, in two steps that keep triangle order: each
-/// batch lists its `(tile, entry)` pairs grouped by row of tiles; then each row of tiles takes,
-/// batch after batch, the pairs of that row.
-pub fn bin_pieces(grid: TileGrid, batches: &[SetupBatch], staged: &mut Vec<StagedBatch>, bins: &mut Vec<Vec<BinEntry>>) {
-    staged.resize_with(batches.len(), StagedBatch::default);
-    staged.par_iter_mut().zip(batches).enumerate().for_each(|(b, (st, batch))| st.stage(grid, b, batch));
+/// Bins the pieces of the batches that `staged` holds in order (each [`StagedBatch::stage`]d)
+/// into the tiles of `grid`, reusing the lists in `bins`: each row of tiles takes, in parallel,
+/// batch after batch, the pairs of that row, which keeps triangle order.
+pub fn bin_staged(grid: TileGrid, staged: &[StagedBatch], bins: &mut Vec<Vec<BinEntry>>) {
     bins.resize_with(grid.rows * grid.cols, Vec::new);
     bins.par_chunks_mut(grid.cols).enumerate().for_each(|(tile_row, row_bins)| {
         row_bins.iter_mut().for_each(Vec::clear);
         let first = (tile_row * grid.cols) as u32;
-        for st in staged.iter() {
+        for st in staged {
             for &(tile, entry) in st.row(tile_row) {
                 row_bins[(tile - first) as usize].push(entry);
             }

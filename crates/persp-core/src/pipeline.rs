@@ -9,7 +9,7 @@ use std::sync::Mutex;
 use rayon::prelude::*;
 
 use crate::bin_entry::BATCH_PRIMITIVES;
-use crate::binning::{StagedBatch, TILE_H, TILE_W, TileBins, TileGrid, bin_pieces};
+use crate::binning::{StagedBatch, TILE_H, TILE_W, TileBins, TileGrid, bin_staged};
 use crate::clip::ClipPlanes;
 use crate::error::Result;
 use crate::fragments::{Fragments, GBufferMut, TriangleData};
@@ -200,9 +200,9 @@ pub(crate) fn draw<K: Primitives>(
     let take = || K::cache().lock().unwrap_or_else(|e| e.into_inner()).pop();
     let mut ws = take().unwrap_or_default();
     pool.install(|| {
-        setup_all(kind, &mut ws);
         let grid = TileGrid::new(res.width(), res.height());
-        bin_pieces(grid, &ws.batches, &mut ws.staged, &mut ws.bins);
+        setup_and_stage(kind, grid, &mut ws);
+        bin_staged(grid, &ws.staged, &mut ws.bins);
         let bins = TileBins { grid, bins: &ws.bins };
         raster_and_resolve(kind, &ws.batches, &ws.extras, &bins, out, simd);
         finish(&ws.batches);
@@ -211,16 +211,21 @@ pub(crate) fn draw<K: Primitives>(
     Ok(())
 }
 
-/// Setup of every primitive, in parallel batches (kept in primitive order).
-fn setup_all<K: Primitives>(kind: &K, ws: &mut Workspace<K::Extra>) {
+/// Setup of every primitive, in parallel batches (kept in primitive order), each batch staged for
+/// binning right after its setup, while its pieces are still in cache (a separate pass waits on
+/// memory for every piece of a dense mesh).
+fn setup_and_stage<K: Primitives>(kind: &K, grid: TileGrid, ws: &mut Workspace<K::Extra>) {
     let n = kind.count();
     let batches = n.div_ceil(BATCH_PRIMITIVES);
     ws.batches.resize_with(batches, Default::default);
     ws.extras.resize_with(batches, Default::default);
-    ws.batches.par_iter_mut().zip(ws.extras.par_iter_mut()).enumerate().for_each(|(b, (batch, extra))| {
+    ws.staged.resize_with(batches, StagedBatch::default);
+    let work = ws.batches.par_iter_mut().zip(ws.extras.par_iter_mut()).zip(ws.staged.par_iter_mut());
+    work.enumerate().for_each(|(b, ((batch, extra), staged))| {
         batch.clear();
         let first = b * BATCH_PRIMITIVES;
         kind.setup_batch(first, (first + BATCH_PRIMITIVES).min(n), batch, extra);
+        staged.stage(grid, b, batch);
     });
 }
 

@@ -159,12 +159,14 @@ pub(super) fn setup4(_avx2: Avx2, ctx: &SetupContext, clip: &ClipPlanes, mesh: &
         if ctx.culled_by_area(area[j]) {
             continue;
         }
-        let s = snapped.map(|[x, y]| [i64::from(x[j]), i64::from(y[j])]);
+        // Indexed, not `map`ped: `map` would copy the arrays for every lane, and the copy's wide
+        // reads of the just-stored lanes stall store forwarding.
+        let s: [[i64; 2]; 3] = std::array::from_fn(|i| [i64::from(snapped[i][0][j]), i64::from(snapped[i][1][j])]);
         let Some(piece) = ctx.cover(s) else { continue };
         if !WeightPlanes::usable(det[j]) {
             continue;
         }
-        let planes = WeightPlanes { q: q.map(|[a, b, k]| Plane { a: a[j], b: b[j], k: k[j] }), det: det[j] };
+        let planes = WeightPlanes { q: std::array::from_fn(|i| Plane { a: q[i][0][j], b: q[i][1][j], k: q[i][2][j] }), det: det[j] };
         if let Some(depth) = ctx.kept_depth(parent, &planes, || Plane { a: depth[0][j], b: depth[1][j], k: depth[2][j] }, out) {
             out.coverage.push(piece.with(depth, parent));
         }

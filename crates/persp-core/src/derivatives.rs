@@ -33,7 +33,7 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::fragments::{FragmentsRef, TriangleData};
+use crate::fragments::{FragmentsRef, PlaneCache, TriangleData};
 use crate::input::{VertexIndex, validate_indices};
 use crate::interpolate::{Attributes, InterpMode, interpolate, interpolate_into};
 use crate::setup::{ClippedPiece, WeightPlanes};
@@ -238,8 +238,8 @@ fn for_each_covered(
     let width = frags.res.width();
     let pool = threads::pool(threads::thread_count(threads)?)?;
     pool.install(|| {
-        d_dx.par_chunks_mut(width * c).zip(d_dy.par_chunks_mut(width * c)).enumerate().for_each(|(row, (dx_row, dy_row))| {
-            let mut cached: Option<(i32, Option<WeightPlanes>)> = None;
+        let rows = d_dx.par_chunks_mut(width * c).zip(d_dy.par_chunks_mut(width * c)).enumerate();
+        rows.for_each_init(PlaneCache::new, |cache, (row, (dx_row, dy_row))| {
             for col in 0..width {
                 let t = frags.tri_id[row * width + col];
                 if t < 0 || mode == InterpMode::Flat {
@@ -247,11 +247,8 @@ fn for_each_covered(
                     dy_row[col * c..][..c].fill(0.0);
                     continue;
                 }
-                if cached.is_none_or(|(last, _)| last != t) {
-                    cached = Some((t, frags.triangles.planes_of(t as u32)));
-                }
-                let planes = cached.and_then(|(_, planes)| planes);
-                let g = weight_gradients(frags.triangles, planes.as_ref(), t as u32, row, col, mode);
+                let planes = cache.planes_of(frags.triangles, t as u32);
+                let g = weight_gradients(frags.triangles, planes, t as u32, row, col, mode);
                 f(t as u32, &g, &mut dx_row[col * c..][..c], &mut dy_row[col * c..][..c]);
             }
         });

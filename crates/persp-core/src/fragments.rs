@@ -109,6 +109,37 @@ impl TriangleData {
     }
 }
 
+/// The weight planes of recently met triangles ([`TriangleData::planes_of`]), kept by triangle
+/// id in a small direct-mapped table: a triangle of a dense mesh has short runs in many
+/// consecutive rows, which one worker mostly takes in turn, and rebuilding its planes for each
+/// run costs about as much as sampling it.
+pub(crate) struct PlaneCache {
+    /// `(triangle, its planes)`, triangle `u32::MAX` for an empty slot (no id reaches it: ids
+    /// are `i32`).
+    slots: Box<[(u32, Option<WeightPlanes>)]>,
+}
+
+impl PlaneCache {
+    /// Slots (about 400 KB, within a core's L2): a row of a dense mesh meets a few hundred
+    /// triangles whose ids lie a ring or a meridian apart, so their slots (id modulo the count)
+    /// collide often in a table much smaller than the mesh's visible part.
+    const SLOTS: usize = 4096;
+
+    pub(crate) fn new() -> Self {
+        PlaneCache { slots: vec![(u32::MAX, None); Self::SLOTS].into_boxed_slice() }
+    }
+
+    /// [`TriangleData::planes_of`]`(t)`, computed only if `t`'s slot holds another triangle.
+    #[inline]
+    pub(crate) fn planes_of(&mut self, triangles: &TriangleData, t: u32) -> Option<&WeightPlanes> {
+        let slot = &mut self.slots[t as usize % Self::SLOTS];
+        if slot.0 != t {
+            *slot = (t, triangles.planes_of(t));
+        }
+        slot.1.as_ref()
+    }
+}
+
 /// Mutable G-buffer planes to render into (for reusing buffers across frames).
 #[derive(Debug)]
 pub struct GBufferMut<'a> {
@@ -345,6 +376,33 @@ fn run_length<T: Copy + PartialEq>(ids: &[T], t: T) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The cache gives each triangle's own planes, whatever the order of asking: ids that share
+    /// a slot (a multiple of the slot count apart) in turn, repeats, and edge-on triangles (no
+    /// planes), against `planes_of` without it.
+    #[test]
+    fn plane_cache_gives_each_triangles_planes() {
+        let n = 3 * PlaneCache::SLOTS + 5;
+        let pos: Vec<[f32; 4]> =
+            (0..n + 2).map(|i| [(i % 7) as f32 * 0.1 - 0.3, (i % 5) as f32 * 0.2 - 0.4, 0.5, 1.0 + (i % 3) as f32]).collect();
+        // Triangle t uses corners t, t + 1, t + 2; every 11th is edge-on (a repeated corner).
+        let tri: Vec<[u32; 3]> = (0..n as u32).map(|t| if t % 11 == 0 { [t, t, t + 1] } else { [t, t + 1, t + 2] }).collect();
+        let data = TriangleData { pos, tri, viewport: Viewport::new(Resolution::new(40, 60).unwrap()), clipped: Vec::new() };
+        let mut cache = PlaneCache::new();
+        let (mut state, mut edge_on) = (1u32, 0);
+        for k in 0..20_000u32 {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let t = match k % 3 {
+                0 => (state >> 8) % n as u32,
+                1 => (k / 3) % 4 * PlaneCache::SLOTS as u32 % n as u32,
+                _ => (k / 3) % n as u32,
+            };
+            let expected = data.planes_of(t);
+            edge_on += usize::from(expected.is_none());
+            assert_eq!(cache.planes_of(&data, t), expected.as_ref(), "triangle {t}, request {k}");
+        }
+        assert!(edge_on > 100, "only {edge_on} edge-on requests");
+    }
 
     /// Runs of every length around the eight-at-a-time step, against a one-by-one grouping.
     #[test]

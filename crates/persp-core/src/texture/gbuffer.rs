@@ -21,7 +21,7 @@ use super::sample::check_finite;
 use super::{Sampler, Texture};
 use crate::derivatives::perspective_pair_gradients;
 use crate::error::{Error, Result};
-use crate::fragments::{FragmentsRef, id_runs};
+use crate::fragments::{FragmentsRef, PlaneCache, id_runs};
 use crate::input::VertexIndex;
 use crate::interpolate::blend;
 #[cfg(all(target_arch = "x86_64", feature = "simd"))]
@@ -195,20 +195,21 @@ impl SampleJob for Pixels<'_> {
         let (height, width) = (rows.frags.res.height(), rows.frags.res.width());
         match sink {
             Sink::Rows { out, each_row } => out.par_chunks_mut(out.len() / height).enumerate().for_each_init(
-                || vec![0.0f32; width * C],
-                |stage, (row, dst)| {
-                    rows.fill(reader, row, stage);
+                || (vec![0.0f32; width * C], PlaneCache::new()),
+                |(stage, planes), (row, dst)| {
+                    rows.fill(reader, planes, row, stage);
                     each_row(row, stage, dst);
                 },
             ),
-            Sink::Image { out, stores: Stores::Cached } => {
-                out.par_chunks_mut(width * C).enumerate().for_each(|(row, dst)| rows.fill(reader, row, dst))
-            }
+            Sink::Image { out, stores: Stores::Cached } => out
+                .par_chunks_mut(width * C)
+                .enumerate()
+                .for_each_init(PlaneCache::new, |planes, (row, dst)| rows.fill(reader, planes, row, dst)),
             Sink::Image { out, stores: stores @ Stores::Streaming } => {
                 out.par_chunks_mut(width * C).enumerate().for_each_init(
-                    || vec![0.0f32; width * C],
-                    |stage, (row, dst)| {
-                        rows.fill(reader, row, stage);
+                    || (vec![0.0f32; width * C], PlaneCache::new()),
+                    |(stage, planes), (row, dst)| {
+                        rows.fill(reader, planes, row, stage);
                         stores.copy(dst, stage);
                     },
                 );
@@ -230,34 +231,42 @@ struct Rows<'a> {
 }
 
 impl Rows<'_> {
-    /// Writes image row `row` (`width * C` values) into `dst`.
-    fn fill<const C: usize, R: Sample<C>>(&self, reader: &R, row: usize, dst: &mut [f32]) {
+    /// Writes image row `row` (`width * C` values) into `dst`, taking triangles' planes through
+    /// `planes` (the worker's).
+    fn fill<const C: usize, R: Sample<C>>(&self, reader: &R, planes: &mut PlaneCache, row: usize, dst: &mut [f32]) {
         #[cfg(all(target_arch = "x86_64", feature = "simd"))]
         if let Some(avx2) = self.simd.then(Avx2::detect).flatten() {
             // SAFETY: `avx2` proves that the CPU has AVX2.
-            return unsafe { self.fill_avx2(avx2, reader, row, dst) };
+            return unsafe { self.fill_avx2(avx2, reader, planes, row, dst) };
         }
         #[cfg(not(all(target_arch = "x86_64", feature = "simd")))]
         let _ = self.simd;
-        self.fill_row(Portable, reader, row, dst)
+        self.fill_row(Portable, reader, planes, row, dst)
     }
 
     /// The same code compiled for AVX2 (no FMA, so the same bytes).
     #[cfg(all(target_arch = "x86_64", feature = "simd"))]
     #[target_feature(enable = "avx2")]
-    fn fill_avx2<const C: usize, R: Sample<C>>(&self, avx2: Avx2, reader: &R, row: usize, dst: &mut [f32]) {
-        self.fill_row(avx2, reader, row, dst)
+    fn fill_avx2<const C: usize, R: Sample<C>>(&self, avx2: Avx2, reader: &R, planes: &mut PlaneCache, row: usize, dst: &mut [f32]) {
+        self.fill_row(avx2, reader, planes, row, dst)
     }
 
     /// Writes image row `row` into `dst` with the reads of `isa` (whose build the caller is
-    /// compiled for).
+    /// compiled for), taking triangles' planes through `plane_cache`.
     ///
     /// Samples are read in batches of [`BATCH`] that run across the row's triangles: a sample
     /// depends on its own coordinates alone, and the runs of one triangle in a row of a dense
     /// mesh are short, so batches per run would leave most samples outside the eight-at-a-time
     /// reads (`quads8`) and their chains of work unoverlapped.
     #[inline(always)]
-    fn fill_row<const C: usize, R: Sample<C>, S: Isa>(&self, isa: S, reader: &R, row: usize, dst: &mut [f32]) {
+    fn fill_row<const C: usize, R: Sample<C>, S: Isa>(
+        &self,
+        isa: S,
+        reader: &R,
+        plane_cache: &mut PlaneCache,
+        row: usize,
+        dst: &mut [f32],
+    ) {
         let Rows { frags, tri, uv, faults, .. } = *self;
         let width = frags.res.width();
         let ids = &frags.tri_id[row * width..][..width];
@@ -275,7 +284,7 @@ impl Rows<'_> {
             }
             let corners = tri[t as usize].map(|v| uv[v as usize]);
             let (us, vs) = (corners.map(|c| c[0] as f64), corners.map(|c| c[1] as f64));
-            let planes = frags.triangles.planes_of(t as u32);
+            let planes = plane_cache.planes_of(frags.triangles, t as u32);
             let mut start = cols.start;
             while start < cols.end {
                 let (k, end) = (batch.len, cols.end.min(start + BATCH - batch.len));
@@ -386,10 +395,11 @@ mod tests {
     impl SampleJob for Both<'_> {
         fn run<const C: usize, R: Sample<C>>(self, reader: &R) {
             let [a, b] = self.out;
+            let planes = [&mut PlaneCache::new(), &mut PlaneCache::new()];
             for (row, (a, b)) in a.chunks_mut(self.width * C).zip(b.chunks_mut(self.width * C)).enumerate() {
-                self.rows.fill_row(Portable, reader, row, a);
+                self.rows.fill_row(Portable, reader, planes[0], row, a);
                 // SAFETY: `self.avx2` proves that the CPU has AVX2.
-                unsafe { self.rows.fill_avx2(self.avx2, reader, row, b) };
+                unsafe { self.rows.fill_avx2(self.avx2, reader, planes[1], row, b) };
             }
         }
     }

@@ -135,7 +135,7 @@ fn raster_tile_generic<S: Isa>(
         // Pieces are scattered through memory (a bin lists every fourth, every hundredth...):
         // fetch the one a few entries ahead while this one is rasterized.
         if let Some(&ahead) = bin.get(k + PREFETCH_AHEAD) {
-            prefetch(lookup(batches, ahead).0);
+            crate::simd::prefetch(lookup(batches, ahead).0);
         }
         let (piece, full) = lookup(batches, entry);
         let [br0, br1, bc0, bc1] = piece.bbox.map(i64::from);
@@ -179,25 +179,7 @@ fn raster_tile_generic<S: Isa>(
 }
 
 /// How many bin entries ahead `raster_tile` prefetches.
-const PREFETCH_AHEAD: usize = 4;
-
-/// Asks for the cache lines of `piece` (a hint: no effect on results).
-#[inline(always)]
-fn prefetch(piece: &CoverageTri) {
-    #[cfg(all(target_arch = "x86_64", feature = "simd"))]
-    {
-        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        let p = (piece as *const CoverageTri).cast::<i8>();
-        // SAFETY: a prefetch never faults and reads nothing; SSE is part of the x86_64 baseline.
-        #[allow(unused_unsafe)]
-        unsafe {
-            _mm_prefetch::<_MM_HINT_T0>(p);
-            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
-        }
-    }
-    #[cfg(not(all(target_arch = "x86_64", feature = "simd")))]
-    let _ = piece;
-}
+const PREFETCH_AHEAD: usize = 12;
 
 /// Pieces spanning fewer columns than this in a tile are covered pixel by pixel (no divisions),
 /// or by one 8-lane vector step per row.

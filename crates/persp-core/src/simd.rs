@@ -94,3 +94,28 @@ pub(crate) fn weighted_sum4<const N: usize>(w: [f32; N], v: &[std::arch::x86_64:
         sum
     }
 }
+
+/// Asks for the cache lines of `value` (a hint: no effect on results; nothing without the `simd`
+/// feature): for per-primitive data that a later step reads in another order than setup wrote
+/// it, so that it comes from memory while the step works on what it asked for before.
+#[inline(always)]
+pub(crate) fn prefetch<T>(value: &T) {
+    #[cfg(all(target_arch = "x86_64", feature = "simd"))]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let (p, last) = ((value as *const T).cast::<i8>(), size_of::<T>().saturating_sub(1));
+        // Each line from the first byte's to the last byte's.
+        let mut offset = 0;
+        while offset <= last + 63 {
+            // SAFETY: a prefetch never faults and reads nothing; SSE is part of the x86_64
+            // baseline.
+            #[allow(unused_unsafe)]
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(offset.min(last)))
+            };
+            offset += 64;
+        }
+    }
+    #[cfg(not(all(target_arch = "x86_64", feature = "simd")))]
+    let _ = value;
+}

@@ -22,6 +22,7 @@ mod weights;
 #[cfg(all(target_arch = "x86_64", feature = "simd"))]
 mod weights4;
 
+use crate::bin_entry::BATCH_PRIMITIVES;
 use crate::binning::TILE_W;
 use crate::fragments::{GBufferMut, GBufferRow, id_runs};
 use crate::raster::{EMPTY, TileScratch};
@@ -158,6 +159,7 @@ fn resolve_tile_row<S: Isa>(
             resolve_triangle(isa, sole.id, row, first_col, batches, out, weights, 0..n);
         }
         None => {
+            prefetch_planes(tile, local + 1, n, batches);
             let ids = &tile.id[local * TILE_W..][..n];
             out.depth.copy_from_slice(&tile.depth[local * TILE_W..][..n]);
             for (id, run) in id_runs(ids, 0..n) {
@@ -168,6 +170,26 @@ fn resolve_tile_row<S: Isa>(
                 }
             }
         }
+    }
+}
+
+/// Asks for the weight planes of the triangles in row `local` of `tile` (`n` pixels), which
+/// resolve reads when it comes back to this tile for that row: setup wrote them in triangle
+/// order long before, and a row of a dense mesh's tile meets many triangles, each otherwise a
+/// wait on memory. Ids past the band's last row are stale but name planes of some batch or
+/// none (looked up with `get`): a hint either way.
+#[inline(always)]
+fn prefetch_planes(tile: &TileScratch, local: usize, n: usize, batches: &[SetupBatch]) {
+    let Some(ids) = tile.id.get(local * TILE_W..local * TILE_W + n) else { return };
+    let mut last = EMPTY;
+    for &id in ids {
+        if id != last && id != EMPTY {
+            let (batch, slot) = (id as usize / BATCH_PRIMITIVES, id as usize % BATCH_PRIMITIVES);
+            if let Some(planes) = batches.get(batch).and_then(|b| b.planes.get(slot)) {
+                crate::simd::prefetch(planes);
+            }
+        }
+        last = id;
     }
 }
 

@@ -114,9 +114,12 @@ impl TriangleData {
 /// consecutive rows, which one worker mostly takes in turn, and rebuilding its planes for each
 /// run costs about as much as sampling it.
 pub(crate) struct PlaneCache {
-    /// `(triangle, its planes)`, triangle `u32::MAX` for an empty slot (no id reaches it: ids
-    /// are `i32`).
-    slots: Box<[(u32, Option<WeightPlanes>)]>,
+    /// Per slot, 1 + the triangle whose planes it holds; 0 for an empty slot. Zeroed memory,
+    /// which costs nothing until touched: each worker of each call makes a cache.
+    keys: Vec<u32>,
+    /// Per slot, the planes of its triangle; written before its key, so initialized wherever
+    /// the key is not 0 (left uninitialized elsewhere, for the same reason).
+    planes: Box<[std::mem::MaybeUninit<Option<WeightPlanes>>]>,
 }
 
 impl PlaneCache {
@@ -126,17 +129,21 @@ impl PlaneCache {
     const SLOTS: usize = 4096;
 
     pub(crate) fn new() -> Self {
-        PlaneCache { slots: vec![(u32::MAX, None); Self::SLOTS].into_boxed_slice() }
+        PlaneCache { keys: vec![0; Self::SLOTS], planes: Box::new_uninit_slice(Self::SLOTS) }
     }
 
     /// [`TriangleData::planes_of`]`(t)`, computed only if `t`'s slot holds another triangle.
     #[inline]
     pub(crate) fn planes_of(&mut self, triangles: &TriangleData, t: u32) -> Option<&WeightPlanes> {
-        let slot = &mut self.slots[t as usize % Self::SLOTS];
-        if slot.0 != t {
-            *slot = (t, triangles.planes_of(t));
+        let slot = t as usize % Self::SLOTS;
+        // Ids are `i32` (tri_id), so `t + 1` neither wraps nor is 0.
+        let key = t + 1;
+        if self.keys[slot] != key {
+            self.planes[slot].write(triangles.planes_of(t));
+            self.keys[slot] = key;
         }
-        slot.1.as_ref()
+        // SAFETY: the key is not 0, so the planes of this slot were written (above or before).
+        unsafe { self.planes[slot].assume_init_ref() }.as_ref()
     }
 }
 

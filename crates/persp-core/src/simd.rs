@@ -103,17 +103,17 @@ pub(crate) fn prefetch<T>(value: &T) {
     #[cfg(all(target_arch = "x86_64", feature = "simd"))]
     {
         use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        let (p, last) = ((value as *const T).cast::<i8>(), size_of::<T>().saturating_sub(1));
-        // Each line from the first byte's to the last byte's.
-        let mut offset = 0;
-        while offset <= last + 63 {
+        let p = (value as *const T).cast::<i8>();
+        // Each 64-byte line from the first byte's to the last byte's.
+        let into_line = p as usize % 64;
+        let line = p.wrapping_sub(into_line);
+        for offset in (0..into_line + size_of::<T>().max(1)).step_by(64) {
             // SAFETY: a prefetch never faults and reads nothing; SSE is part of the x86_64
             // baseline.
             #[allow(unused_unsafe)]
             unsafe {
-                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(offset.min(last)))
+                _mm_prefetch::<_MM_HINT_T0>(line.wrapping_add(offset))
             };
-            offset += 64;
         }
     }
     #[cfg(not(all(target_arch = "x86_64", feature = "simd")))]

@@ -143,19 +143,14 @@ fn run<I: VertexIndex>(
     check_finite("uv", uv)?;
     let tri = frags.rasterized_triangles("uv", tri, uv.len())?;
     let (height, width, c) = (frags.res.height(), frags.res.width(), tex.channels());
-    let fits = match &sink {
-        Sink::Image { out, .. } => out.len() == frags.res.pixels() * c,
-        Sink::Rows { out, .. } => !out.is_empty() && out.len() % height == 0,
+    let (len, fits, expected) = match &sink {
+        Sink::Image { out, .. } => (out.len(), out.len() == frags.res.pixels() * c, format!("({height}, {width}, {c}) values")),
+        Sink::Rows { out, .. } => {
+            (out.len(), !out.is_empty() && out.len() % height == 0, format!("a positive multiple of the {height} rows"))
+        }
     };
     if !fits {
-        let expected = match &sink {
-            Sink::Image { .. } => format!("({height}, {width}, {c}) values"),
-            Sink::Rows { .. } => format!("a positive multiple of the {height} rows"),
-        };
-        let got = match &sink {
-            Sink::Image { out, .. } | Sink::Rows { out, .. } => format!("{} values", out.len()),
-        };
-        return Err(Error::Shape { arg: "out", expected, got });
+        return Err(Error::Shape { arg: "out", expected, got: format!("{len} values") });
     }
     let faults = Faults { bad_id: AtomicUsize::new(usize::MAX), non_finite: AtomicUsize::new(usize::MAX) };
     let pool = threads::pool(threads::thread_count(exec.threads)?)?;
@@ -395,11 +390,11 @@ mod tests {
     impl SampleJob for Both<'_> {
         fn run<const C: usize, R: Sample<C>>(self, reader: &R) {
             let [a, b] = self.out;
-            let planes = [&mut PlaneCache::new(), &mut PlaneCache::new()];
+            let (mut planes_a, mut planes_b) = (PlaneCache::new(), PlaneCache::new());
             for (row, (a, b)) in a.chunks_mut(self.width * C).zip(b.chunks_mut(self.width * C)).enumerate() {
-                self.rows.fill_row(Portable, reader, planes[0], row, a);
+                self.rows.fill_row(Portable, reader, &mut planes_a, row, a);
                 // SAFETY: `self.avx2` proves that the CPU has AVX2.
-                unsafe { self.rows.fill_avx2(self.avx2, reader, planes[1], row, b) };
+                unsafe { self.rows.fill_avx2(self.avx2, reader, &mut planes_b, row, b) };
             }
         }
     }

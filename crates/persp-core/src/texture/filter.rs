@@ -49,8 +49,8 @@ impl<'a, const C: usize, F, U, V> Reader<'a, C, F, U, V> {
     pub(super) fn new(tex: &'a Texture, sampler: &Sampler, filter: F, wrap: (U, V)) -> Self {
         let border = std::array::from_fn(|k| sampler.border[k]);
         let mut levels = [LevelView::EMPTY; MAX_LEVELS];
-        for (view, level) in levels.iter_mut().zip(tex.levels()) {
-            *view = LevelView::of(level);
+        for (l, (view, level)) in levels.iter_mut().zip(tex.levels()).enumerate() {
+            *view = LevelView::of(level, if l == 0 { tex.level0_bytes() } else { None });
         }
         let (last, width, height) = (tex.levels().len() - 1, tex.width(), tex.height());
         Reader {
@@ -177,10 +177,10 @@ impl<const C: usize, F: Setting<Filter>, U: Setting<Wrap>, V: Setting<Wrap>> Rea
         match (i, j) {
             (Some(i), Some(j)) => {
                 let at = (j * level.width + i) * C;
-                debug_assert!(i < level.width && j < level.height && at + C <= level.texels.len());
+                debug_assert!(i < level.width && j < level.height);
                 // SAFETY: `Wrap::index` returns indices within the side it was given (`i < width`,
                 // `j < height`), and the level holds `width * height * C` values.
-                std::array::from_fn(|k| unsafe { *level.texels.get_unchecked(at + k) })
+                unsafe { level.texel(at) }
             }
             _ => self.border,
         }

@@ -15,19 +15,47 @@ pub(super) const MAX_LEVELS: usize = MAX_SIDE.ilog2() as usize + 1;
 pub(super) struct LevelView<'a> {
     /// `width * height * C` values, row-major.
     pub(super) texels: &'a [f32],
+    /// The same values as 8-bit ones and their decode table, where the texture has them (level
+    /// 0 of [`Texture::from_u8`](super::Texture::from_u8)): read instead of `texels`.
+    pub(super) bytes: Option<(&'a [u8], &'a [f32; 512])>,
     pub(super) width: usize,
     pub(super) height: usize,
     /// `[width, height]` as f64 (converting per sample costs several instructions).
     pub(super) size: [f64; 2],
 }
 
+/// Where channel `k` of `channels` finds its values in a decode table: 256 for alpha (the last
+/// channel of LA and RGBA), else 0.
+#[inline(always)]
+pub(super) const fn alpha_part(channels: usize, k: usize) -> usize {
+    if channels.is_multiple_of(2) && k == channels - 1 { 256 } else { 0 }
+}
+
 impl<'a> LevelView<'a> {
     /// The slots past a texture's last level (never read).
-    pub(super) const EMPTY: LevelView<'static> = LevelView { texels: &[], width: 0, height: 0, size: [0.0; 2] };
+    pub(super) const EMPTY: LevelView<'static> = LevelView { texels: &[], bytes: None, width: 0, height: 0, size: [0.0; 2] };
 
-    pub(super) fn of(level: &'a Level) -> LevelView<'a> {
+    pub(super) fn of(level: &'a Level, bytes: Option<(&'a [u8], &'a [f32; 512])>) -> LevelView<'a> {
         let (width, height) = (level.width, level.height);
-        LevelView { texels: &level.data, width, height, size: [width as f64, height as f64] }
+        debug_assert!(bytes.is_none_or(|(b, _)| b.len() == level.data.len()));
+        LevelView { texels: &level.data, bytes, width, height, size: [width as f64, height as f64] }
+    }
+
+    /// The `C` values from value `at` on (a texel's).
+    ///
+    /// # Safety
+    /// `at + C` must be at most the level's number of values.
+    #[inline(always)]
+    pub(super) unsafe fn texel<const C: usize>(&self, at: usize) -> [f32; C] {
+        debug_assert!(at + C <= self.texels.len());
+        match self.bytes {
+            // SAFETY: the bytes are as many as the values (`of`), and a byte indexes 256 values.
+            Some((bytes, decode)) => {
+                std::array::from_fn(|k| unsafe { *decode.get_unchecked(*bytes.get_unchecked(at + k) as usize + alpha_part(C, k)) })
+            }
+            // SAFETY: `at + C` is in bounds (the caller's promise).
+            None => std::array::from_fn(|k| unsafe { *self.texels.get_unchecked(at + k) }),
+        }
     }
 }
 

@@ -87,6 +87,18 @@ pub struct Texture {
     channels: usize,
     levels: Vec<Level>,
     origin: Origin,
+    /// Level 0 of a texture made from 8-bit values, as those values: what the samplers read
+    /// instead of level 0's f32s (the same values through the decode table, in a quarter of the
+    /// memory, and a large texture's reads wait on memory).
+    bytes: Option<Bytes8>,
+}
+
+/// A texture's 8-bit level 0 and its decode table: value `v` of channel `k` is
+/// `decode[v + 256]` where `k` is an alpha channel ([`level::alpha_part`]), else `decode[v]`.
+#[derive(Debug, Clone, PartialEq)]
+struct Bytes8 {
+    texels: Vec<u8>,
+    decode: Box<[f32; 512]>,
 }
 
 /// Where a texture's texels came from, which decides whether gradients can flow to them
@@ -129,13 +141,17 @@ impl Texture {
     /// An 8-bit image, `height` rows of `width` texels of `channels` values, row 0 on top.
     pub fn from_u8(data: &[u8], width: usize, height: usize, channels: usize, space: ColorSpace) -> Result<Self> {
         check_size("image", width, height, channels, data.len())?;
-        let table = decode_table(space);
-        let alpha = channels.is_multiple_of(2); // LA and RGBA: the last channel is alpha
+        let decode = Box::new(decode_table(space));
         let mut linear = alloc::with_capacity("image", data.len())?;
-        linear.extend(data.chunks_exact(channels).flat_map(|texel| {
-            texel.iter().enumerate().map(move |(k, &v)| if alpha && k == channels - 1 { v as f32 / 255.0 } else { table[v as usize] })
-        }));
-        Self::with_chain(Level { width, height, data: linear }, channels, Origin::Decoded8)
+        linear.extend(
+            data.chunks_exact(channels)
+                .flat_map(|texel| texel.iter().enumerate().map(|(k, &v)| decode[v as usize + level::alpha_part(channels, k)])),
+        );
+        let mut tex = Self::with_chain(Level { width, height, data: linear }, channels, Origin::Decoded8)?;
+        let mut texels = alloc::with_capacity("image", data.len())?;
+        texels.extend_from_slice(data);
+        tex.bytes = Some(Bytes8 { texels, decode });
+        Ok(tex)
     }
 
     /// A linear float image, `height` rows of `width` texels of `channels` values, row 0 on top.
@@ -183,14 +199,14 @@ impl Texture {
             }
             check_finite("levels", &level.data, channels)?;
         }
-        Ok(Texture { channels, levels, origin: Origin::Levels })
+        Ok(Texture { channels, levels, origin: Origin::Levels, bytes: None })
     }
 
     /// The texture on `base` with its mip chain, built on the default pool
     /// ([`crate::threads::thread_count`] of `None`), as a texture takes no thread count.
     fn with_chain(base: Level, channels: usize, origin: Origin) -> Result<Self> {
         let pool = crate::threads::pool(crate::threads::thread_count(None)?)?;
-        Ok(Texture { channels, levels: pool.install(|| mip::build_chain(base, channels))?, origin })
+        Ok(Texture { channels, levels: pool.install(|| mip::build_chain(base, channels))?, origin, bytes: None })
     }
 
     pub fn width(&self) -> usize {
@@ -213,6 +229,12 @@ impl Texture {
     /// How the texels were given.
     pub fn origin(&self) -> Origin {
         self.origin
+    }
+
+    /// Level 0 as the 8-bit values it was decoded from, with their decode table ([`Bytes8`]),
+    /// for a texture made from them.
+    fn level0_bytes(&self) -> Option<(&[u8], &[f32; 512])> {
+        self.bytes.as_ref().map(|b| (b.texels.as_slice(), &*b.decode))
     }
 }
 
@@ -244,10 +266,12 @@ pub fn linear_to_srgb(v: f32) -> f32 {
     if v <= 0.0031308 { (12.92 * v) as f32 } else { srgb::encode_upper(v) }
 }
 
-fn decode_table(space: ColorSpace) -> [f32; 256] {
-    std::array::from_fn(|v| match space {
-        ColorSpace::Srgb => srgb_to_linear(v as f32 / 255.0),
-        ColorSpace::Linear => v as f32 / 255.0,
+/// The linear value of each 8-bit colour value in `space` (`0..256`), then of each alpha value
+/// (`256..512`: `v / 255`, alpha is linear).
+fn decode_table(space: ColorSpace) -> [f32; 512] {
+    std::array::from_fn(|i| match (i / 256, space) {
+        (0, ColorSpace::Srgb) => srgb_to_linear(i as f32 / 255.0),
+        _ => (i % 256) as f32 / 255.0,
     })
 }
 

@@ -48,11 +48,18 @@ pub(super) unsafe fn read8(levels: &[LevelView], log2: [i32; 2], uv: &[[f32; 2]]
             let level = unsafe { levels.get_unchecked(l as usize) };
             debug_assert!(level.width == 1 << (log2[0] - l).max(0) && level.height == 1 << (log2[1] - l).max(0));
             debug_assert!(quads.offsets.iter().all(|o| (o[k] as usize) + 4 <= level.texels.len()));
-            // SAFETY: every offset is of a texel of this level (its indices are masked to its
-            // sides), and the level holds four values a texel.
             // (Indexed, not `map`ped: `map` would copy the arrays for every sample.)
-            let texels: [__m128; 4] =
-                std::array::from_fn(|c| unsafe { _mm_loadu_ps(level.texels.as_ptr().add(quads.offsets[c][k] as usize)) });
+            let texels: [__m128; 4] = std::array::from_fn(|c| {
+                let at = quads.offsets[c][k] as usize;
+                // SAFETY: every offset is of a texel of this level (its indices are masked to its
+                // sides), and the level holds four values a texel (as bytes too, if it has them).
+                unsafe {
+                    match level.bytes {
+                        Some(_) => _mm_loadu_ps(level.texel::<4>(at).as_ptr()),
+                        None => _mm_loadu_ps(level.texels.as_ptr().add(at)),
+                    }
+                }
+            });
             let weights: [f32; 4] = std::array::from_fn(|c| quads.weights[c][k]);
             let mut value = [0.0f32; 4];
             // SAFETY: `value` holds four floats.

@@ -8,7 +8,6 @@ mod common;
 
 use common::*;
 use persp_core::texture::{ColorSpace, Filter, Sampler, Texture, Wrap, sample, texture_fragments};
-use persp_core::{ClipMesh, RasterOptions, Resolution, rasterize};
 
 /// `tex` and its float twin (level 0's decoded values, their own chain).
 fn twins(rng: &mut Rng, w: usize, h: usize, channels: usize, space: ColorSpace) -> (Texture, Texture) {
@@ -59,9 +58,7 @@ fn eight_bit_level_0_samples_as_its_decoded_floats() {
 #[test]
 fn eight_bit_level_0_samples_as_its_decoded_floats_from_a_gbuffer() {
     let mut rng = Rng::new(9);
-    let (pos, tri) = random_soup(&mut rng, 120, 1.3);
-    let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), Resolution::new(70, 96).unwrap(), &RasterOptions::default()).unwrap();
-    let uv: Vec<[f32; 2]> = (0..pos.len()).map(|_| [rng.uniform(-3.0, 4.0) as f32, rng.uniform(-3.0, 4.0) as f32]).collect();
+    let (frags, tri, uv) = textured_soup(&mut rng, 120, (70, 96));
     for (w, h) in [(64, 128), (29, 31)] {
         let (bytes, float) = twins(&mut rng, w, h, 4, ColorSpace::Srgb);
         for filter in [Filter::Nearest, Filter::Bilinear, Filter::Trilinear, Filter::Anisotropic] {

@@ -46,9 +46,7 @@ fn assert_same_as_two_steps(frags: &Fragments, tri: &[[u32; 3]], uv: &[[f32; 2]]
 #[test]
 fn fused_equals_interpolate_then_sample_on_a_soup() {
     let mut rng = Rng::new(11);
-    let (pos, tri) = random_soup(&mut rng, 150, 1.3);
-    let frags = rasterize(&ClipMesh::new(&pos, &tri).unwrap(), Resolution::new(90, 117).unwrap(), &RasterOptions::default()).unwrap();
-    let uv: Vec<[f32; 2]> = (0..pos.len()).map(|_| [rng.uniform(-3.0, 4.0) as f32, rng.uniform(-3.0, 4.0) as f32]).collect();
+    let (frags, tri, uv) = textured_soup(&mut rng, 150, (90, 117));
     for channels in 1..=4 {
         let tex = random_texture(&mut rng, 37, 23, channels);
         for filter in [Filter::Nearest, Filter::Bilinear, Filter::Trilinear, Filter::Anisotropic] {

@@ -251,6 +251,16 @@ pub fn random_soup(rng: &mut Rng, count: usize, aspect: f64) -> (Vec<[f32; 4]>, 
     (pos, tri)
 }
 
+/// [`random_soup`] of `count` triangles rasterized at `h x w` (aspect `w / h`), with random uvs per
+/// vertex in `[-3, 4)` (several periods of a texture, so every wrap mode matters).
+pub fn textured_soup(rng: &mut Rng, count: usize, (h, w): (usize, usize)) -> (Fragments, Vec<[u32; 3]>, Vec<[f32; 2]>) {
+    let (pos, tri) = random_soup(rng, count, w as f64 / h as f64);
+    let frags =
+        rasterize(&ClipMesh::new(&pos, &tri).unwrap(), Resolution::new(h as i64, w as i64).unwrap(), &RasterOptions::default()).unwrap();
+    let uv = (0..pos.len()).map(|_| [rng.uniform(-3.0, 4.0) as f32, rng.uniform(-3.0, 4.0) as f32]).collect();
+    (frags, tri, uv)
+}
+
 /// Every pixel of an image.
 pub fn all_pixels(res: Resolution) -> impl Iterator<Item = (usize, usize)> {
     (0..res.height()).flat_map(move |r| (0..res.width()).map(move |c| (r, c)))
